@@ -1,0 +1,151 @@
+"""The scenario: everything a run needs besides its seed, as one JSON-editable model.
+
+Scenario = vehicle + environment + autopilot + initial state + mission. The same models
+validate REST bodies and the web forms, and export JSON Schema into ``protocol/``.
+"""
+
+import math
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from uuvtwin.core.control.pid import ChannelSettings
+from uuvtwin.core.environment.current import CurrentSettings
+from uuvtwin.core.environment.seabed import SeabedSettings
+from uuvtwin.core.environment.waves import WaveSettings
+from uuvtwin.core.vehicle.remus100 import VehicleSettings
+
+Vec3 = tuple[float, float, float]
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class EnvironmentSettings(Strict):
+    current: CurrentSettings = CurrentSettings()
+    waves: WaveSettings = WaveSettings()
+    seabed: SeabedSettings = SeabedSettings()
+
+
+class InitialState(Strict):
+    position: Vec3 = Field((0.0, 0.0, 0.0), description="m, NED [north, east, down]")
+    attitude: Vec3 = Field((0.0, 0.0, 0.0), description="rad, [roll phi, pitch theta, yaw psi]")
+    velocity: tuple[float, float, float, float, float, float] = Field(
+        (0.0,) * 6, description="body velocity nu = [u, v, w] m/s, [p, q, r] rad/s"
+    )
+    propeller: float = Field(0.0, description="rad/s, initial propeller speed")
+
+    @model_validator(mode="after")
+    def _pitch_away_from_gimbal_lock(self) -> "InitialState":
+        if abs(self.attitude[1]) >= math.radians(80):
+            raise ValueError("initial pitch attitude[1] must be within +-80 deg (Euler angles)")
+        return self
+
+
+def _channel(
+    e: float, ec: float, k0: Vec3, u_max: float, *, angular: bool, integral: float
+) -> ChannelSettings:
+    return ChannelSettings(
+        e_range=(-e, e),
+        ec_range=(-ec, ec),
+        k0=k0,
+        dk_max=(0.5 * k0[0], 0.5 * k0[1], 0.5 * k0[2]),
+        u_min=-u_max,
+        u_max=u_max,
+        integral_limit=integral,
+        angular=angular,
+    )
+
+
+class AutopilotSettings(Strict):
+    """Three fuzzy-PID channels (paper Sec. 3.2.2): U = [n, delta_s, delta_r].
+
+    Errors, actual minus desired as in eqs. 15-16 so that each channel's sign matches its
+    actuator: e_d = along-path distance from the vehicle to the target point (m, positive
+    when the target is ahead: more propeller); e_theta = flight-path angle minus its
+    line-of-sight value (rad, positive = climbing too steeply: stern planes down); e_psi =
+    course minus its line-of-sight value (rad, positive = too far to starboard: rudder to
+    port). Course and flight-path angle, the direction of the velocity over ground, take the
+    place of the paper's heading and pitch so that current and the vehicle's own angle of
+    attack leave no steady offset from the path.
+    """
+
+    kind: Literal["fuzzy_pid", "pid"] = Field("fuzzy_pid", description="fuzzy PID or plain PID")
+    distance: ChannelSettings = _channel(
+        5.0, 1.0, (12.0, 1.0, 8.0), 100.0, angular=False, integral=50.0
+    )
+    pitch: ChannelSettings = _channel(
+        math.radians(20), 0.2, (1.0, 0.05, 1.5), math.radians(20), angular=True, integral=8.0
+    )
+    heading: ChannelSettings = _channel(
+        math.radians(30), 0.2, (1.0, 0.04, 1.5), math.radians(20), angular=True, integral=8.0
+    )
+    lookahead: float = Field(6.0, gt=0, description="m, line-of-sight lookahead along the path")
+    min_course_speed: float = Field(
+        0.3, gt=0, description="m/s, below this speed the crab and attack estimates hold"
+    )
+    min_depth: float = Field(
+        1.0, ge=0, description="m, never steer shallower: at the surface waves and air take over"
+    )
+    drift_time_constant: float = Field(
+        5.0, gt=0, description="s, low-pass of the crab angle and the angle of attack"
+    )
+    max_crab: float = Field(
+        math.radians(25), gt=0, description="rad, bound on the crab-angle estimate"
+    )
+    max_attack: float = Field(
+        math.radians(6),
+        gt=0,
+        description="rad, bound on the angle-of-attack estimate (trim needs ~3 deg); at the "
+        "surface the vehicle cannot climb and an unbounded estimate would pitch it up",
+    )
+
+
+class SpiralMission(Strict):
+    """Paper Sec. 4.1: a straight run to the spiral's start, then eqs. 44-46."""
+
+    kind: Literal["spiral"] = "spiral"
+    center: tuple[float, float] = Field((48.0, 15.0), description="m, [north, east] (eqs. 44-45)")
+    radius: float = Field(13.5, gt=0, description="m (eqs. 44-45)")
+    angular_rate: float = Field(math.pi / 33, description="rad/s, pi/33 (eqs. 44-45)")
+    descent_rate: float = Field(13.5 / 66, description="m/s, depth increase (eq. 46)")
+    depth0: float = Field(0.0, description="m, depth at the spiral's start")
+    lead_in: float = Field(30.0, gt=0, description="m, straight leg along the tangent before it")
+    settle_time: float = Field(30.0, ge=0, description="s after the start excluded from the RMS")
+
+
+class DockingMission(Strict):
+    """Paper Sec. 4.2: from the surface at the origin into a dock at 25 m depth."""
+
+    kind: Literal["docking"] = "docking"
+    dock_position: Vec3 = Field(
+        (1000.0, 1000.0, 25.0), description="m, NED centre of the dock's entry plane"
+    )
+    dock_heading: float | None = Field(
+        None, description="rad, direction of the dock's axis; null = the initial heading"
+    )
+    funnel_radius: float = Field(0.5, gt=0, description="m, success: radial error at entry")
+    max_heading_error: float = Field(
+        math.radians(10), gt=0, description="rad, success: heading error at entry"
+    )
+    approach_speed: float = Field(1.5, gt=0, description="m/s, speed of the target point")
+    acceleration_time: float = Field(10.0, ge=0, description="s, target point's speed ramp")
+    descent_angle: float = Field(
+        math.radians(10), gt=0, lt=math.pi / 2, description="rad, glide slope to dock depth"
+    )
+    final_leg: float = Field(150.0, gt=0, description="m, straight run on the dock axis")
+
+
+Mission = Annotated[SpiralMission | DockingMission, Field(discriminator="kind")]
+
+
+class Scenario(Strict):
+    name: str = Field("custom", description="preset name or a user's label")
+    dt: float = Field(0.02, gt=0, le=0.1, description="s, integration and control step")
+    duration: float = Field(600.0, gt=0, description="s, simulated time limit")
+    vehicle: VehicleSettings = VehicleSettings()
+    environment: EnvironmentSettings = EnvironmentSettings()
+    autopilot: AutopilotSettings = AutopilotSettings()
+    initial: InitialState = InitialState()
+    mission: Mission = DockingMission()
