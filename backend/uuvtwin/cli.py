@@ -1,0 +1,106 @@
+"""Command line: ``uuvtwin simulate`` runs a scenario headless.
+
+``uuvtwin scenario show NAME`` prints a preset."""
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from pydantic import ValidationError
+
+from uuvtwin.core.scenarios.models import Scenario
+from uuvtwin.core.scenarios.presets import PRESETS, apply_overrides, preset
+from uuvtwin.core.scenarios.run import RunResult, simulate
+
+
+def _load_scenario(args: argparse.Namespace) -> Scenario:
+    if args.scenario_file:
+        path = Path(args.scenario_file)
+        try:
+            scenario = Scenario.model_validate_json(path.read_text())
+        except OSError as exc:
+            raise SystemExit(f"error: cannot read scenario file {path}: {exc.strerror}") from exc
+    else:
+        scenario = preset(args.scenario)
+    scenario = apply_overrides(scenario, args.set or [])
+    if args.duration is not None:
+        scenario = scenario.model_copy(update={"duration": args.duration})
+        scenario = Scenario.model_validate(scenario.model_dump())
+    return scenario
+
+
+def _run_with_progress(scenario: Scenario, seed: int) -> RunResult:
+    if not sys.stderr.isatty():
+        return simulate(scenario, seed)
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+    columns = (
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        TextColumn("{task.completed:.0f}/{task.total:.0f} s simulated"),
+        TimeRemainingColumn(),
+    )
+    with Progress(*columns, transient=True) as bar:
+        task = bar.add_task(f"{scenario.name} seed {seed}", total=scenario.duration)
+        return simulate(scenario, seed, progress=lambda t, _: bar.update(task, completed=t))
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    scenario = _load_scenario(args)
+    result = _run_with_progress(scenario, args.seed)
+    text = json.dumps(result.summary, indent=2)
+    if args.summary:
+        Path(args.summary).write_text(text + "\n")
+    if args.trace:
+        result.trace.save(args.trace)
+    print(text)
+    return 0
+
+
+def cmd_scenario_show(args: argparse.Namespace) -> int:
+    print(preset(args.name).model_dump_json(indent=2))
+    return 0
+
+
+def parser() -> argparse.ArgumentParser:
+    top = argparse.ArgumentParser(prog="uuvtwin", description=__doc__)
+    sub = top.add_subparsers(dest="command", required=True)
+
+    sim = sub.add_parser("simulate", help="run a scenario headless and print a JSON summary")
+    sim.add_argument("--scenario", choices=sorted(PRESETS), default="docking")
+    sim.add_argument("--seed", type=int, default=1)
+    sim.add_argument("--duration", type=float, help="simulated seconds (overrides the preset)")
+    sim.add_argument("--summary", metavar="FILE", help="also write the summary JSON here")
+    sim.add_argument("--trace", metavar="FILE.npz", help="write t, eta, nu, u, desired here")
+    sim.add_argument("--scenario-file", metavar="FILE.json", help="a full scenario JSON")
+    sim.add_argument(
+        "--set",
+        action="append",
+        metavar="dotted.path=VALUE",
+        help="override one setting, e.g. environment.current.speed_max=0.1 (repeatable)",
+    )
+    sim.set_defaults(func=cmd_simulate)
+
+    scen = sub.add_parser("scenario", help="inspect the presets")
+    scen_sub = scen.add_subparsers(dest="action", required=True)
+    show = scen_sub.add_parser("show", help="print a preset's full JSON (every setting)")
+    show.add_argument("name", choices=sorted(PRESETS))
+    show.set_defaults(func=cmd_scenario_show)
+    return top
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except ValidationError as exc:
+        print(f"error: invalid scenario:\n{exc}", file=sys.stderr)
+        return 2
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
