@@ -75,44 +75,50 @@ def helix_path(
     )
 
 
+Point = tuple[float, float, float]
+
+
 @jit
-def path_point(path: Path, s: float) -> np.ndarray:
+def _leg(path: Path, s: float) -> int:
+    """Index of the polyline leg that holds arc length s (the last one past the end)."""
+    i = 0
+    K = path.points.shape[0]
+    while i < K - 2 and s > path.s_points[i + 1]:
+        i += 1
+    return i
+
+
+@jit
+def path_point(path: Path, s: float) -> Point:
     """Point at arc length s (straight extrapolation past the ends of a polyline)."""
     K = path.points.shape[0]
     s_end = path.s_points[K - 1]
     if path.helix and s > s_end:
         a = path.angle0 + path.angle_rate * (s - s_end)
-        out = np.empty(3)
-        out[0] = path.center[0] + path.radius * math.cos(a)
-        out[1] = path.center[1] + path.radius * math.sin(a)
-        out[2] = path.points[K - 1, 2] + path.depth_rate * (s - s_end)
-        return out
-    i = 0
-    while i < K - 2 and s > path.s_points[i + 1]:
-        i += 1
-    leg = path.s_points[i + 1] - path.s_points[i]
-    f = (s - path.s_points[i]) / leg
-    return path.points[i] + f * (path.points[i + 1] - path.points[i])
+        return (
+            path.center[0] + path.radius * math.cos(a),
+            path.center[1] + path.radius * math.sin(a),
+            path.points[K - 1, 2] + path.depth_rate * (s - s_end),
+        )
+    i = _leg(path, s)
+    f = (s - path.s_points[i]) / (path.s_points[i + 1] - path.s_points[i])
+    p0, p1 = path.points[i], path.points[i + 1]
+    return (p0[0] + f * (p1[0] - p0[0]), p0[1] + f * (p1[1] - p0[1]), p0[2] + f * (p1[2] - p0[2]))
 
 
 @jit
-def path_tangent(path: Path, s: float) -> np.ndarray:
+def path_tangent(path: Path, s: float) -> Point:
     """Unit tangent at arc length s."""
     K = path.points.shape[0]
     s_end = path.s_points[K - 1]
     if path.helix and s > s_end:
         a = path.angle0 + path.angle_rate * (s - s_end)
-        out = np.empty(3)
         rate = path.radius * path.angle_rate
-        out[0] = -rate * math.sin(a)
-        out[1] = rate * math.cos(a)
-        out[2] = path.depth_rate
-        return out
-    i = 0
-    while i < K - 2 and s > path.s_points[i + 1]:
-        i += 1
-    d = path.points[i + 1] - path.points[i]
-    return d / (path.s_points[i + 1] - path.s_points[i])
+        return (-rate * math.sin(a), rate * math.cos(a), path.depth_rate)
+    i = _leg(path, s)
+    leg = path.s_points[i + 1] - path.s_points[i]
+    p0, p1 = path.points[i], path.points[i + 1]
+    return ((p1[0] - p0[0]) / leg, (p1[1] - p0[1]) / leg, (p1[2] - p0[2]) / leg)
 
 
 @jit
@@ -139,14 +145,18 @@ def project(path: Path, p: np.ndarray, s_prev: float) -> float:
     best_d = math.inf
     for i in range(K - 1):
         a = path.points[i]
-        d = path.points[i + 1] - a
+        b = path.points[i + 1]
+        d = (b[0] - a[0], b[1] - a[1], b[2] - a[2])
         leg = path.s_points[i + 1] - path.s_points[i]
         f = ((p[0] - a[0]) * d[0] + (p[1] - a[1]) * d[1] + (p[2] - a[2]) * d[2]) / (leg * leg)
         f = max(f, 0.0)
         if i < K - 2 or path.helix:
             f = min(f, 1.0)
-        q = a + f * d
-        dist = math.sqrt((p[0] - q[0]) ** 2 + (p[1] - q[1]) ** 2 + (p[2] - q[2]) ** 2)
+        dist = math.sqrt(
+            (p[0] - a[0] - f * d[0]) ** 2
+            + (p[1] - a[1] - f * d[1]) ** 2
+            + (p[2] - a[2] - f * d[2]) ** 2
+        )
         if dist < best_d:
             best_d = dist
             best_s = path.s_points[i] + f * leg
@@ -157,6 +167,8 @@ def project(path: Path, p: np.ndarray, s_prev: float) -> float:
 
 
 @jit
-def carrot(path: Path, s: float, lookahead: float) -> np.ndarray:
+def carrot(path: Path, s: float, lookahead: float) -> Point:
     """Line-of-sight point: lookahead (m) along the tangent at s."""
-    return path_point(path, s) + lookahead * path_tangent(path, s)
+    p = path_point(path, s)
+    d = path_tangent(path, s)
+    return (p[0] + lookahead * d[0], p[1] + lookahead * d[1], p[2] + lookahead * d[2])

@@ -198,10 +198,14 @@ def ssa(angle: float) -> float:
 
 
 @jit
-def pid_step(ch: ChannelTables, state: np.ndarray, e: float, dt: float) -> float:
+def pid_step(
+    ch: ChannelTables, state: np.ndarray, e: float, dt: float, retune: bool = True
+) -> float:
     """Advance the channel by dt (s) with error e; update ``state`` in place; return U.
 
-    U is saturated to [u_min, u_max]. See the module docstring for the details.
+    U is saturated to [u_min, u_max]. With ``retune`` False a fuzzy channel keeps the gains
+    its rules gave last time (the rules may run slower than the PID law). See the module
+    docstring for the details.
     """
     if ch.angular:
         e = ssa(e)
@@ -214,7 +218,11 @@ def pid_step(ch: ChannelTables, state: np.ndarray, e: float, dt: float) -> float
     kp = ch.k0[0]
     ki = ch.k0[1]
     kd = ch.k0[2]
-    if ch.fuzzy:
+    if ch.fuzzy and not retune and state[S_HAS_PREV] != 0.0:
+        kp = state[S_KP]
+        ki = state[S_KI]
+        kd = state[S_KD]
+    elif ch.fuzzy:
         out_p, out_i, out_d = fuzzy_infer(
             ch.tables, quantize(e, ch.e_lo, ch.e_hi), quantize(ec, ch.ec_lo, ch.ec_hi)
         )

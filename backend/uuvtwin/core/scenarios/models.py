@@ -9,7 +9,7 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from uuvtwin.core.control.pid import ChannelSettings
+from uuvtwin.core.control.autopilot import AutopilotSettings
 from uuvtwin.core.environment.current import CurrentSettings
 from uuvtwin.core.environment.seabed import SeabedSettings
 from uuvtwin.core.environment.waves import WaveSettings
@@ -41,65 +41,6 @@ class InitialState(Strict):
         if abs(self.attitude[1]) >= math.radians(80):
             raise ValueError("initial pitch attitude[1] must be within +-80 deg (Euler angles)")
         return self
-
-
-def _channel(
-    e: float, ec: float, k0: Vec3, u_max: float, *, angular: bool, integral: float
-) -> ChannelSettings:
-    return ChannelSettings(
-        e_range=(-e, e),
-        ec_range=(-ec, ec),
-        k0=k0,
-        dk_max=(0.5 * k0[0], 0.5 * k0[1], 0.5 * k0[2]),
-        u_min=-u_max,
-        u_max=u_max,
-        integral_limit=integral,
-        angular=angular,
-    )
-
-
-class AutopilotSettings(Strict):
-    """Three fuzzy-PID channels (paper Sec. 3.2.2): U = [n, delta_s, delta_r].
-
-    Errors, actual minus desired as in eqs. 15-16 so that each channel's sign matches its
-    actuator: e_d = along-path distance from the vehicle to the target point (m, positive
-    when the target is ahead: more propeller); e_theta = flight-path angle minus its
-    line-of-sight value (rad, positive = climbing too steeply: stern planes down); e_psi =
-    course minus its line-of-sight value (rad, positive = too far to starboard: rudder to
-    port). Course and flight-path angle, the direction of the velocity over ground, take the
-    place of the paper's heading and pitch so that current and the vehicle's own angle of
-    attack leave no steady offset from the path.
-    """
-
-    kind: Literal["fuzzy_pid", "pid"] = Field("fuzzy_pid", description="fuzzy PID or plain PID")
-    distance: ChannelSettings = _channel(
-        5.0, 1.0, (12.0, 1.0, 8.0), 100.0, angular=False, integral=50.0
-    )
-    pitch: ChannelSettings = _channel(
-        math.radians(20), 0.2, (1.0, 0.05, 1.5), math.radians(20), angular=True, integral=8.0
-    )
-    heading: ChannelSettings = _channel(
-        math.radians(30), 0.2, (1.0, 0.04, 1.5), math.radians(20), angular=True, integral=8.0
-    )
-    lookahead: float = Field(6.0, gt=0, description="m, line-of-sight lookahead along the path")
-    min_course_speed: float = Field(
-        0.3, gt=0, description="m/s, below this speed the crab and attack estimates hold"
-    )
-    min_depth: float = Field(
-        1.0, ge=0, description="m, never steer shallower: at the surface waves and air take over"
-    )
-    drift_time_constant: float = Field(
-        5.0, gt=0, description="s, low-pass of the crab angle and the angle of attack"
-    )
-    max_crab: float = Field(
-        math.radians(25), gt=0, description="rad, bound on the crab-angle estimate"
-    )
-    max_attack: float = Field(
-        math.radians(6),
-        gt=0,
-        description="rad, bound on the angle-of-attack estimate (trim needs ~3 deg); at the "
-        "surface the vehicle cannot climb and an unbounded estimate would pitch it up",
-    )
 
 
 class SpiralMission(Strict):

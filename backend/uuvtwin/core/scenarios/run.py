@@ -31,16 +31,15 @@ from uuvtwin.core.control.guidance import (
 )
 from uuvtwin.core.control.pid import ssa
 from uuvtwin.core.environment.current import CurrentProcess
+from uuvtwin.core.environment.sea import Sea, sea, water_velocity
 from uuvtwin.core.environment.seabed import Seabed, seabed_from_settings
 from uuvtwin.core.environment.waves import wave_field
 from uuvtwin.core.scenarios.models import DockingMission, Scenario, SpiralMission
 from uuvtwin.core.vehicle.dynamics import (
     STATE_SIZE,
-    Sea,
     VehicleModel,
     rk4_step,
     rotation_rows,
-    sea,
     vehicle_model,
 )
 
@@ -50,7 +49,8 @@ DOCKING = 1
 # Guidance memory, one float array: where the vehicle is on the path, when the target point
 # started moving, and what happened at the dock's entry plane.
 G_S, G_T0, G_CROSSED, G_T_CROSS, G_RADIAL, G_HEADING, G_CRAB, G_ATTACK = range(8)
-GUIDANCE_STATE_SIZE = 8
+G_NOSE, G_NOSE_N, G_PSI = 8, 9, 12  # nose: distance to the entry plane, NED (3), heading
+GUIDANCE_STATE_SIZE = 13
 
 
 class MissionLaw(NamedTuple):
@@ -85,36 +85,47 @@ def target_distance(law: MissionLaw, g: np.ndarray, t: float, s: float) -> float
 
 
 @jit
+def nose(law: MissionLaw, x: np.ndarray) -> tuple[float, float, float]:
+    """NED position of the vehicle's nose."""
+    (r00, _, _), (r10, _, _), (r20, _, _) = rotation_rows(x[3], x[4], x[5])
+    return x[0] + law.nose * r00, x[1] + law.nose * r10, x[2] + law.nose * r20
+
+
+@jit
+def plane_distance(law: MissionLaw, p: tuple[float, float, float]) -> float:
+    """Signed distance (m) of a point ahead of the dock's entry plane."""
+    e, axis = law.dock_entry, law.dock_axis
+    return (p[0] - e[0]) * axis[0] + (p[1] - e[1]) * axis[1] + (p[2] - e[2]) * axis[2]
+
+
+@jit
+def remember_nose(law: MissionLaw, g: np.ndarray, x: np.ndarray) -> None:
+    """Keep the nose's place, its distance to the entry plane and the heading for the next
+    step's crossing test."""
+    b = nose(law, x)
+    g[G_NOSE_N], g[G_NOSE_N + 1], g[G_NOSE_N + 2] = b
+    g[G_NOSE] = plane_distance(law, b)
+    g[G_PSI] = x[5]
+
+
+@jit
 def entry_plane_crossing(
-    law: MissionLaw, g: np.ndarray, t: float, dt: float, x_old: np.ndarray, x_new: np.ndarray
+    law: MissionLaw, g: np.ndarray, t: float, dt: float, x: np.ndarray
 ) -> bool:
-    """Record where the nose crosses the dock's entry plane between two states."""
-    d_old = 0.0
-    d_new = 0.0
-    nose_old = np.empty(3)
-    nose_new = np.empty(3)
-    for which in range(2):
-        xs = x_old if which == 0 else x_new
-        (r00, _, _), (r10, _, _), (r20, _, _) = rotation_rows(xs[3], xs[4], xs[5])
-        nose = nose_old if which == 0 else nose_new
-        nose[0] = xs[0] + law.nose * r00
-        nose[1] = xs[1] + law.nose * r10
-        nose[2] = xs[2] + law.nose * r20
-        d = 0.0
-        for i in range(3):
-            d += (nose[i] - law.dock_entry[i]) * law.dock_axis[i]
-        if which == 0:
-            d_old = d
-        else:
-            d_new = d
+    """Record where the nose crossed the dock's entry plane during the step that ended in x
+    (the step began with :func:`remember_nose`)."""
+    b = nose(law, x)
+    d_old = g[G_NOSE]
+    d_new = plane_distance(law, b)
     if not (d_old < 0.0 <= d_new):
         return False
+    # Within one step (3 cm) the nose moves on a straight line to well under a millimetre.
     f = -d_old / (d_new - d_old)
     radial2 = 0.0  # the crossing point lies in the plane: its distance to the entry is radial
     for i in range(3):
-        rel = nose_old[i] + f * (nose_new[i] - nose_old[i]) - law.dock_entry[i]
+        rel = g[G_NOSE_N + i] + f * (b[i] - g[G_NOSE_N + i]) - law.dock_entry[i]
         radial2 += rel * rel
-    psi = x_old[5] + f * ssa(x_new[5] - x_old[5])
+    psi = g[G_PSI] + f * ssa(x[5] - g[G_PSI])
     g[G_CROSSED] = 1.0
     g[G_T_CROSS] = t + f * dt
     g[G_RADIAL] = math.sqrt(radial2)
@@ -144,8 +155,8 @@ def fly(
     the command applied from then and the target point. Returns the next k, which is less
     than k_end when the vehicle crossed the dock's entry plane (that state is row k)."""
     u_cmd = np.zeros(3)
-    x_old = np.empty(STATE_SIZE)
     work = np.zeros((5, STATE_SIZE))  # RK4 scratch
+    water0 = water_velocity(ocean, currents[k_begin], x[0], x[1], x[2], k_begin * dt)
     for k in range(k_begin, k_end):
         t = k * dt
         p = x[0:3]
@@ -175,24 +186,28 @@ def fly(
         dn, de, dd = aim[0] - p[0], aim[1] - p[1], max(aim[2], ap.min_depth) - p[2]
         e_heading = ssa(x[5] + g[G_CRAB] - math.atan2(de, dn))
         e_pitch = ssa(x[4] - g[G_ATTACK] - math.atan2(-dd, math.hypot(dn, de)))
-        autopilot_step(ap, pid, e_distance, e_pitch, e_heading, law.speed, dt, u_cmd)
+        autopilot_step(ap, pid, e_distance, e_pitch, e_heading, law.speed, dt, k, u_cmd)
 
         for i in range(STATE_SIZE):
             out_x[k, i] = x[i]
-            x_old[i] = x[i]
         for i in range(3):
             out_u[k, i] = u_cmd[i]
         if moving:
-            ref = path_point(path, s_target)
-            for i in range(3):
-                out_ref[k, i] = ref[i]
+            out_ref[k, 0], out_ref[k, 1], out_ref[k, 2] = path_point(path, s_target)
         else:
             for i in range(3):
                 out_ref[k, i] = math.nan
 
-        rk4_step(m, ocean, t, x, u_cmd, currents[k], currents[k + 1], dt, work)
+        # The water is sampled once a step, at the step's start position for its end time,
+        # and goes linearly in between: the vehicle moves 3 cm in a step, the waves' length
+        # scale is tens of metres, so the position lag costs nothing that matters.
+        water1 = water_velocity(ocean, currents[k + 1], x[0], x[1], x[2], t + dt)
+        if law.kind == DOCKING:
+            remember_nose(law, g, x)
+        rk4_step(m, ocean, t, x, u_cmd, water0, water1, dt, work)
+        water0 = water1
         x[5] = ssa(x[5])
-        if law.kind == DOCKING and entry_plane_crossing(law, g, t, dt, x_old, x):
+        if law.kind == DOCKING and entry_plane_crossing(law, g, t, dt, x):
             return k + 1
     return k_end
 
@@ -310,7 +325,7 @@ def prepare(scenario: Scenario, seed: int) -> Prepared:
         model=vehicle_model(vehicle),
         ocean=sea(wave_field(environment.waves, rng["waves"])),
         path=path,
-        autopilot=autopilot(scenario.autopilot, vehicle),
+        autopilot=autopilot(scenario.autopilot, vehicle, scenario.dt),
         law=law,
         currents=currents,
         x0=x0,
@@ -324,7 +339,7 @@ def sample_path(path: Path, length: float, step: float) -> np.ndarray:
     n = int(length / step) + 1
     out = np.empty((n, 3))
     for i in range(n):
-        out[i] = path_point(path, i * step)
+        out[i, 0], out[i, 1], out[i, 2] = path_point(path, i * step)
     return out
 
 

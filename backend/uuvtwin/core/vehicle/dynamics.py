@@ -19,7 +19,8 @@ from typing import NamedTuple
 import numpy as np
 
 from uuvtwin.core._jit import jit
-from uuvtwin.core.environment.waves import WaveField, orbital_velocity, surface_elevation
+from uuvtwin.core.environment.sea import Sea
+from uuvtwin.core.environment.waves import surface_elevation
 from uuvtwin.core.vehicle.hull import myring_radius
 from uuvtwin.core.vehicle.remus100 import VehicleSettings
 
@@ -72,27 +73,6 @@ class VehicleModel(NamedTuple):
     fin_max: float
     T_prop: float
     T_fin: float
-
-
-class Sea(NamedTuple):
-    """The wave field plus two bounds that let the kernels skip it where it cannot matter."""
-
-    waves: WaveField
-    crest: float
-    """Highest possible crest above mean level (m): the sum of amplitudes."""
-    orbital_depth: float
-    """Depth (m) below which the orbital speed is under 0.1 mm/s and is not evaluated."""
-
-
-def sea(waves: WaveField) -> Sea:
-    """Bound the wave field once so the hot path can skip it at depth."""
-    a_omega = float(np.sum(np.abs(waves.amplitude) * waves.omega[:, None]))
-    k_min = float(np.min(waves.wavenumber)) if waves.wavenumber.size else 0.0
-    if a_omega <= 1e-4 or k_min <= 0.0:
-        depth = 0.0 if a_omega <= 1e-4 else math.inf
-    else:
-        depth = math.log(a_omega / 1e-4) / k_min
-    return Sea(waves, float(np.sum(np.abs(waves.amplitude))), depth)
 
 
 def skew(a: np.ndarray) -> np.ndarray:
@@ -358,23 +338,19 @@ def state_derivative(
     t: float,
     x: np.ndarray,
     u_cmd: np.ndarray,
-    current: tuple[float, float, float],
-    current_rate: tuple[float, float, float],
+    water: tuple[float, float, float],
+    water_rate: tuple[float, float, float],
     out: np.ndarray,
 ) -> None:
-    """out = x_dot at time t; ``current`` (NED, m/s) at t and its time derivative."""
+    """out = x_dot at time t; ``water``: NED velocity of the water around the vehicle
+    (current and waves, m/s) at t, and its time derivative."""
     phi, theta, psi = x[3], x[4], x[5]
     u, v, w, p, q, r = x[6], x[7], x[8], x[9], x[10], x[11]
     nu = (u, v, w, p, q, r)
     (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rotation_rows(phi, theta, psi)
 
-    wn, we, wd = current[0], current[1], current[2]
-    an, ae, ad = current_rate[0], current_rate[1], current_rate[2]
-    if x[2] < ocean.orbital_depth:
-        orbital = np.zeros(6)
-        orbital_velocity(ocean.waves, x[0], x[1], x[2], t, orbital[:3], orbital[3:])
-        wn, we, wd = wn + orbital[0], we + orbital[1], wd + orbital[2]
-        an, ae, ad = an + orbital[3], ae + orbital[4], ad + orbital[5]
+    wn, we, wd = water
+    an, ae, ad = water_rate
 
     # Water velocity in the body and its rate: d/dt (R^T v) = R^T v_dot - omega x (R^T v).
     uc = r00 * wn + r10 * we + r20 * wd
@@ -438,27 +414,25 @@ def rk4_step(
     t: float,
     x: np.ndarray,
     u_cmd: np.ndarray,
-    current0: np.ndarray,
-    current1: np.ndarray,
+    water0: tuple[float, float, float],
+    water1: tuple[float, float, float],
     dt: float,
     work: np.ndarray,
 ) -> None:
-    """One classical Runge-Kutta step of x in place; the current goes linearly from
-    current0 at t to current1 at t + dt."""
+    """One classical Runge-Kutta step of x in place; the water velocity (NED) goes linearly
+    from water0 at t to water1 at t + dt."""
     k1, k2, k3, k4, xs = work[0], work[1], work[2], work[3], work[4]
     rate = (
-        (current1[0] - current0[0]) / dt,
-        (current1[1] - current0[1]) / dt,
-        (current1[2] - current0[2]) / dt,
+        (water1[0] - water0[0]) / dt,
+        (water1[1] - water0[1]) / dt,
+        (water1[2] - water0[2]) / dt,
     )
     mid = (
-        0.5 * (current0[0] + current1[0]),
-        0.5 * (current0[1] + current1[1]),
-        0.5 * (current0[2] + current1[2]),
+        0.5 * (water0[0] + water1[0]),
+        0.5 * (water0[1] + water1[1]),
+        0.5 * (water0[2] + water1[2]),
     )
-    c0 = (current0[0], current0[1], current0[2])
-    c1 = (current1[0], current1[1], current1[2])
-    state_derivative(m, ocean, t, x, u_cmd, c0, rate, k1)
+    state_derivative(m, ocean, t, x, u_cmd, water0, rate, k1)
     for i in range(STATE_SIZE):
         xs[i] = x[i] + 0.5 * dt * k1[i]
     state_derivative(m, ocean, t + 0.5 * dt, xs, u_cmd, mid, rate, k2)
@@ -467,6 +441,6 @@ def rk4_step(
     state_derivative(m, ocean, t + 0.5 * dt, xs, u_cmd, mid, rate, k3)
     for i in range(STATE_SIZE):
         xs[i] = x[i] + dt * k3[i]
-    state_derivative(m, ocean, t + dt, xs, u_cmd, c1, rate, k4)
+    state_derivative(m, ocean, t + dt, xs, u_cmd, water1, rate, k4)
     for i in range(STATE_SIZE):
         x[i] += (dt / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])

@@ -11,7 +11,6 @@ import skfuzzy as fuzz
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from pydantic import ValidationError
-
 from uuvtwin.core.control.fuzzy import (
     PAPER_DKD,
     PAPER_DKI,

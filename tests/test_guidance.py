@@ -4,7 +4,6 @@ import math
 
 import numpy as np
 import pytest
-
 from uuvtwin.core.control.guidance import (
     carrot,
     helix_path,
@@ -56,13 +55,13 @@ def test_helix_projection_follows_the_turns_without_jumping():
     s0 = path.s_points[-1]
     s = s0
     for tau in np.arange(0.0, 200.0, 0.5):  # three turns, each above the last
-        s = project(path, path_point(path, s0 + speed * tau) * 1.02, s)
+        s = project(path, np.array(path_point(path, s0 + speed * tau)) * 1.02, s)
         assert s == pytest.approx(s0 + speed * tau, abs=1e-6)
 
 
 def test_carrot_on_a_circle_keeps_a_vehicle_on_the_circle_heading_tangent():
     path = helix_path(5.0, (0.0, 0.0), 10.0, 0.0, 0.1, 0.0)
     s = path.s_points[-1] + 7.0
-    p = path_point(path, s)
-    aim = carrot(path, s, 6.0)
-    assert np.dot(aim - p, p[:3] * [1, 1, 0]) == pytest.approx(0.0, abs=1e-9)
+    p = np.array(path_point(path, s))
+    aim = np.array(carrot(path, s, 6.0))
+    assert np.dot(aim - p, p * [1, 1, 0]) == pytest.approx(0.0, abs=1e-9)

@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
-
+from uuvtwin.core.environment.sea import calm, sea
 from uuvtwin.core.environment.waves import WaveSettings, wave_field
 from uuvtwin.core.vehicle.dynamics import (
     STATE_SIZE,
@@ -18,21 +18,20 @@ from uuvtwin.core.vehicle.dynamics import (
     new_workspace,
     rk4_step,
     rotation,
-    sea,
     state_derivative,
     vehicle_model,
 )
 from uuvtwin.core.vehicle.hull import hull_geometry, myring_radius
 from uuvtwin.core.vehicle.remus100 import RPM, VehicleSettings
 
-CALM = sea(wave_field(WaveSettings(enabled=False), np.random.default_rng(0)))
+CALM = calm()
 ZERO3 = (0.0, 0.0, 0.0)
 # No restoring moments and no propeller torque: kinetic energy is the whole story.
 NEUTRAL = {"buoyancy": 299.0, "zg": 0.0, "kQ": 0.0}
 
 
 def fly(model, x, u_cmd, seconds, dt=0.02, current=None, ocean=CALM):
-    current = np.zeros(3) if current is None else current
+    current = (0.0, 0.0, 0.0) if current is None else tuple(current)
     work = new_workspace()
     x = x.copy()
     for k in range(round(seconds / dt)):
@@ -70,7 +69,7 @@ def test_coasting_vehicle_in_still_water_never_gains_kinetic_energy(seed):
     work = new_workspace()
     energy = [kinetic_energy(model, x)]
     for k in range(3000):
-        rk4_step(model, CALM, k * 0.02, x, np.zeros(3), np.zeros(3), np.zeros(3), 0.02, work)
+        rk4_step(model, CALM, k * 0.02, x, np.zeros(3), (0.0,) * 3, (0.0,) * 3, 0.02, work)
         energy.append(kinetic_energy(model, x))
     gains = np.diff(energy)
     assert np.all(gains <= 1e-9 * energy[0]), f"energy rose by up to {gains.max():.3g} J"
@@ -195,12 +194,13 @@ def test_uniform_current_is_galilean_the_relative_motion_is_that_of_still_water(
     assert np.allclose(b[0:3], a[0:3] + current * T, atol=1e-7)
 
 
-def test_rk4_against_solve_ivp_dop853_with_time_varying_current_and_waves():
+def test_rk4_against_solve_ivp_dop853_with_time_varying_current_under_waves():
+    """Near the surface, so that the wave-cut hull strips (hydrostatics) take part."""
     model = vehicle_model(VehicleSettings())
     ocean = sea(wave_field(WaveSettings(significant_height=1.0), np.random.default_rng(2)))
     c0, rate = np.array([0.1, -0.05, 0.0]), np.array([0.004, 0.003, 0.0])
     u_cmd = np.array([1400 * RPM, math.radians(4), math.radians(-6)])
-    x0 = state(u=1.2, depth=3.0, n=1000 * RPM)
+    x0 = state(u=1.2, depth=2.0, n=1000 * RPM)
     T, dt = 20.0, 0.02
 
     def rhs(t, x):
@@ -215,7 +215,17 @@ def test_rk4_against_solve_ivp_dop853_with_time_varying_current_and_waves():
         work = new_workspace()
         for k in range(round(T / step)):
             t = k * step
-            rk4_step(model, ocean, t, x, u_cmd, c0 + rate * t, c0 + rate * (t + step), step, work)
+            rk4_step(
+                model,
+                ocean,
+                t,
+                x,
+                u_cmd,
+                tuple(c0 + rate * t),
+                tuple(c0 + rate * (t + step)),
+                step,
+                work,
+            )
         errors.append(np.abs(x - ref))
     assert errors[0][0:3].max() < 1e-5  # m, after ~25 m of manoeuvring
     assert errors[0][6:12].max() < 1e-6  # m/s, rad/s

@@ -11,7 +11,6 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 from pydantic import ValidationError
-
 from uuvtwin.core.control.fuzzy import RuleSet, compile_fuzzy, fuzzy_infer, quantize
 from uuvtwin.core.control.pid import (
     PID_STATE_SIZE,
