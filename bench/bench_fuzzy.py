@@ -24,6 +24,7 @@ from typing import Any
 import numba
 import numpy as np
 import skfuzzy as fuzz
+
 from uuvtwin.core.control.fuzzy import (
     TERMS,
     MembershipSet,

@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pydantic import ValidationError
 from scipy import stats
+
 from uuvtwin.core.environment.current import (
     TWO_PI,
     CurrentProcess,

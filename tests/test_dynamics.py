@@ -9,6 +9,7 @@ import sys
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
+
 from uuvtwin.core.environment.sea import calm, sea
 from uuvtwin.core.environment.waves import WaveSettings, wave_field
 from uuvtwin.core.vehicle.dynamics import (

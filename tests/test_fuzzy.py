@@ -11,6 +11,7 @@ import skfuzzy as fuzz
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from pydantic import ValidationError
+
 from uuvtwin.core.control.fuzzy import (
     PAPER_DKD,
     PAPER_DKI,

@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+
 from uuvtwin.core.control.guidance import (
     carrot,
     helix_path,

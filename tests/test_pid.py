@@ -11,6 +11,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 from pydantic import ValidationError
+
 from uuvtwin.core.control.fuzzy import RuleSet, compile_fuzzy, fuzzy_infer, quantize
 from uuvtwin.core.control.pid import (
     PID_STATE_SIZE,

@@ -9,6 +9,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from pydantic import ValidationError
+
 from uuvtwin.core.environment.seabed import (
     Seabed,
     SeabedSettings,

@@ -10,6 +10,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from pydantic import ValidationError
 from scipy import integrate
+
 from uuvtwin.core.environment.waves import (
     TWO_PI,
     WaveField,

@@ -20,7 +20,7 @@ def _load_scenario(args: argparse.Namespace) -> Scenario:
         try:
             scenario = Scenario.model_validate_json(path.read_text())
         except OSError as exc:
-            raise SystemExit(f"error: cannot read scenario file {path}: {exc.strerror}") from exc
+            raise ValueError(f"cannot read scenario file {path}: {exc.strerror}") from exc
     else:
         scenario = preset(args.scenario)
     scenario = apply_overrides(scenario, args.set or [])
@@ -33,6 +33,7 @@ def _load_scenario(args: argparse.Namespace) -> Scenario:
 def _run_with_progress(scenario: Scenario, seed: int) -> RunResult:
     if not sys.stderr.isatty():
         return simulate(scenario, seed)
+    from rich.console import Console
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
     columns = (
@@ -41,7 +42,8 @@ def _run_with_progress(scenario: Scenario, seed: int) -> RunResult:
         TextColumn("{task.completed:.0f}/{task.total:.0f} s simulated"),
         TimeRemainingColumn(),
     )
-    with Progress(*columns, transient=True) as bar:
+    # The bar goes to stderr, so stdout stays the JSON summary alone.
+    with Progress(*columns, console=Console(stderr=True), transient=True) as bar:
         task = bar.add_task(f"{scenario.name} seed {seed}", total=scenario.duration)
         return simulate(scenario, seed, progress=lambda t, _: bar.update(task, completed=t))
 

@@ -388,8 +388,10 @@ def simulate(
         if k_next < k_end or not np.all(np.isfinite(x)):
             break
     out_x[k] = x
-    out_u[k] = out_u[k - 1]
-    out_ref[k] = out_ref[k - 1]
+    out_u[k] = out_u[k - 1]  # the last command still acts at the end
+    s_target = target_distance(prep.law, g, k * dt, float(g[G_S]))
+    if not math.isnan(s_target):
+        out_ref[k] = path_point(prep.path, s_target)
     rows = k + 1
     trace = Trace(
         t=np.arange(rows) * dt,
