@@ -15,16 +15,14 @@ Also prints the largest disagreement with skfuzzy on the 121-point universe (mos
 discretisation) and on a 0.001-step universe (the reference the tests use). Not pass/fail.
 """
 
-import os
-import platform
 import time
-from collections.abc import Callable
 from typing import Any
 
 import numba
 import numpy as np
 import skfuzzy as fuzz
 
+from _common import best, machine
 from uuvtwin.core.control.fuzzy import (
     TERMS,
     MembershipSet,
@@ -38,7 +36,6 @@ N_OURS = 300_000
 N_SKFUZZY = 3_000
 N_CONTROL = 30
 N_FINE = 60
-REPEATS = 5
 
 
 # plain njit (no disk cache): these loops are not core kernels
@@ -57,31 +54,6 @@ def pid_many(ch: Any, state: np.ndarray, errors: np.ndarray, dt: float) -> float
     for i in range(errors.shape[0]):
         s += pid_step(ch, state, errors[i], dt)
     return s
-
-
-def machine() -> str:
-    model = "unknown CPU"
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    model = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    return (
-        f"machine: {model}, {os.cpu_count()} cores; Python {platform.python_version()}, "
-        f"numpy {np.__version__}, numba {numba.__version__}, scikit-fuzzy {fuzz.__version__}"
-    )
-
-
-def best(fn: Callable[[], object], repeats: int = REPEATS) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 class SkfuzzyLowLevel:
@@ -140,7 +112,7 @@ def main() -> None:
     import warnings
 
     warnings.filterwarnings("ignore", category=DeprecationWarning)
-    print(machine())
+    print(machine() + f", scikit-fuzzy {fuzz.__version__}")
     ms, rules = MembershipSet(), RuleSet()
     ft = compile_fuzzy(ms, ms, rules)
     rng = np.random.default_rng(2022)

@@ -1,0 +1,146 @@
+"""The full control step and the vehicle model alone: compiled against plain Python.
+
+Run from backend/:  ``uv run python ../bench/bench_control_step.py``
+
+One control step = sample the water (current + waves) + guidance (projection on the path,
+line of sight) + the three fuzzy-PID channels + one RK4 step of the 6-DOF model + storing
+the trace row, exactly the loop of the docking mission (:func:`fly`). It is timed over the
+whole mission compiled, and over a few hundred steps of the same code as plain Python
+(``NUMBA_DISABLE_JIT=1``, in a subprocess): the baseline measured in this run. Target:
+<= 3 us a step compiled. Variants: fuzzy rules every step instead of at 10 Hz; the RK4
+step of the vehicle alone.
+"""
+
+import json
+import os
+import subprocess
+import sys
+from typing import Any
+
+import numba
+import numpy as np
+
+from _common import best, machine
+from uuvtwin.core.environment.sea import calm, water_velocity
+from uuvtwin.core.scenarios.presets import apply_overrides, preset
+from uuvtwin.core.scenarios.run import (
+    G_T0,
+    GUIDANCE_STATE_SIZE,
+    STATE_SIZE,
+    Prepared,
+    fly,
+    new_autopilot_state,
+    prepare,
+)
+from uuvtwin.core.vehicle.dynamics import new_workspace, rk4_step
+
+TARGET_US = 3.0
+PLAIN_STEPS = 300
+
+
+def fly_steps(prep: Prepared, dt: float, n: int) -> int:
+    out_x = np.empty((n + 1, STATE_SIZE))
+    out_u = np.empty((n + 1, 3))
+    out_ref = np.empty((n + 1, 3))
+    g = np.zeros(GUIDANCE_STATE_SIZE)
+    g[G_T0] = -1.0
+    x = prep.x0.copy()
+    return int(
+        fly(
+            prep.model,
+            prep.ocean,
+            prep.path,
+            prep.autopilot,
+            prep.law,
+            x,
+            new_autopilot_state(),
+            g,
+            prep.currents,
+            dt,
+            0,
+            n,
+            out_x,
+            out_u,
+            out_ref,
+        )
+    )
+
+
+@numba.njit
+def rk4_many(
+    m: Any,
+    ocean: Any,
+    x: np.ndarray,
+    u: np.ndarray,
+    currents: np.ndarray,
+    n: int,
+    dt: float,
+    work: np.ndarray,
+) -> None:
+    water0 = water_velocity(ocean, currents[0], x[0], x[1], x[2], 0.0)
+    for k in range(n):
+        water1 = water_velocity(ocean, currents[k + 1], x[0], x[1], x[2], (k + 1) * dt)
+        rk4_step(m, ocean, k * dt, x, u, water0, water1, dt, work)
+        water0 = water1
+
+
+def cruising(prep: Prepared) -> np.ndarray:
+    x = prep.x0.copy()
+    x[2], x[6], x[12] = 25.0, 1.5, 150.0
+    return x
+
+
+def per_step_us(variant: str, n: int, repeats: int) -> float:
+    """Microseconds per step of ``variant`` ('mission', 'mission-rules-every-step', 'rk4')."""
+    scenario = preset("docking")
+    if variant == "mission-rules-every-step":
+        scenario = apply_overrides(scenario, [f"autopilot.gain_update_period={scenario.dt}"])
+    prep = prepare(scenario, 1)
+    dt = scenario.dt
+    if variant == "rk4":
+        # the vehicle alone, deep (no waves felt), in the mission's current
+        u = np.array([150.0, 0.0, 0.0])
+        work = new_workspace()
+        ocean = calm()
+        rk4_many(prep.model, ocean, cruising(prep), u, prep.currents, 10, dt, work)
+        seconds = best(
+            lambda: rk4_many(prep.model, ocean, cruising(prep), u, prep.currents, n, dt, work),
+            repeats,
+        )
+        return seconds / n * 1e6
+    steps = fly_steps(prep, dt, min(n, 10))  # compile outside the timing
+    steps = fly_steps(prep, dt, n)
+    return best(lambda: fly_steps(prep, dt, n), repeats) / steps * 1e6
+
+
+def plain(variant: str) -> float:
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
+    out = subprocess.run(
+        [sys.executable, __file__, "--plain", variant],
+        env=env,
+        check=True,
+        capture_output=True,
+        text=True,
+    )
+    return float(json.loads(out.stdout)["us"])
+
+
+def main() -> None:
+    if len(sys.argv) == 3 and sys.argv[1] == "--plain":
+        print(json.dumps({"us": per_step_us(sys.argv[2], PLAIN_STEPS, 1)}))
+        return
+    print(machine())
+    print(f"{'variant':34s} {'compiled us':>12s} {'plain us':>10s} {'plain/compiled':>15s}")
+    for variant in ("mission", "mission-rules-every-step", "rk4"):
+        compiled = per_step_us(variant, 47_000, 5)
+        baseline = plain(variant)
+        print(f"{variant:34s} {compiled:12.2f} {baseline:10.1f} {baseline / compiled:15.0f}")
+        if variant == "mission":
+            print(
+                f"  full control step: {compiled:.2f} us, target {TARGET_US} us: "
+                f"{TARGET_US / compiled:.2f} of target speed"
+            )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,67 @@
+"""Real-time factor of the paper's missions, end to end (no sensors yet).
+
+Run from backend/:  ``uv run python ../bench/bench_mission.py``
+
+``simulate()`` from the scenario to the summary: building the environment, the compiled
+mission loop, the trace and the summary. The docking mission (1414 m, ~950 s simulated)
+for seeds 1-5, and the spiral (300 s). Baseline measured in this run: the same code as
+plain Python (``NUMBA_DISABLE_JIT=1``, in a subprocess) on the mission's first 10 s.
+Target: docking real-time factor >= 3000.
+"""
+
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+
+from _common import machine
+from uuvtwin.core.scenarios.presets import preset
+from uuvtwin.core.scenarios.run import simulate
+
+TARGET_RTF = 3000.0
+
+
+def rtf(name: str, seed: int, duration: float | None = None) -> float:
+    scenario = preset(name)
+    if duration is not None:
+        scenario = scenario.model_copy(update={"duration": duration})
+    t0 = time.perf_counter()
+    summary = simulate(scenario, seed).summary
+    return float(summary["sim_time_s"]) / (time.perf_counter() - t0)
+
+
+def plain_rtf(name: str) -> float:
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
+    out = subprocess.run(
+        [sys.executable, __file__, "--plain", name],
+        env=env,
+        check=True,
+        capture_output=True,
+        text=True,
+    )
+    return float(json.loads(out.stdout)["rtf"])
+
+
+def main() -> None:
+    if len(sys.argv) == 3 and sys.argv[1] == "--plain":
+        print(json.dumps({"rtf": rtf(sys.argv[2], 1, duration=10.0)}))
+        return
+    print(machine())
+    for name, seeds in (("docking", range(1, 6)), ("spiral", range(1, 4))):
+        rtf(name, 1, duration=5.0)  # compile (or load the cache) outside the timing
+        factors = [rtf(name, seed) for seed in seeds]
+        median = statistics.median(factors)
+        baseline = plain_rtf(name)
+        print(
+            f"{name:8s} real-time factor median {median:7.0f}x (min {min(factors):.0f}, "
+            f"max {max(factors):.0f}, seeds {seeds.start}-{seeds.stop - 1}); plain Python "
+            f"{baseline:.1f}x; compiled/plain {median / baseline:.0f}"
+        )
+        if name == "docking":
+            print(f"  target >= {TARGET_RTF:.0f}x: {median / TARGET_RTF:.2f} of target")
+
+
+if __name__ == "__main__":
+    main()
