@@ -1,7 +1,10 @@
 """What every benchmark prints and how it times: the machine line, best-of-N wall time."""
 
+import json
 import os
 import platform
+import subprocess
+import sys
 import time
 from collections.abc import Callable
 
@@ -33,3 +36,17 @@ def best(fn: Callable[[], object], repeats: int = 5) -> float:
         fn()
         times.append(time.perf_counter() - t0)
     return min(times)
+
+
+def run_plain(script: str, *args: str) -> dict[str, float]:
+    """Run ``script --plain ARGS`` with numba off (the same code as plain Python): the
+    baseline that a benchmark measures in its own run. The script prints one JSON object."""
+    out = subprocess.run(
+        [sys.executable, script, "--plain", *args],
+        env={**os.environ, "NUMBA_DISABLE_JIT": "1"},
+        check=True,
+        capture_output=True,
+        text=True,
+    )
+    result: dict[str, float] = json.loads(out.stdout)
+    return result

@@ -12,15 +12,13 @@ step of the vehicle alone.
 """
 
 import json
-import os
-import subprocess
 import sys
 from typing import Any
 
 import numba
 import numpy as np
 
-from _common import best, machine
+from _common import best, machine, run_plain
 from uuvtwin.core.environment.sea import calm, water_velocity
 from uuvtwin.core.scenarios.presets import apply_overrides, preset
 from uuvtwin.core.scenarios.run import (
@@ -113,18 +111,6 @@ def per_step_us(variant: str, n: int, repeats: int) -> float:
     return best(lambda: fly_steps(prep, dt, n), repeats) / steps * 1e6
 
 
-def plain(variant: str) -> float:
-    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
-    out = subprocess.run(
-        [sys.executable, __file__, "--plain", variant],
-        env=env,
-        check=True,
-        capture_output=True,
-        text=True,
-    )
-    return float(json.loads(out.stdout)["us"])
-
-
 def main() -> None:
     if len(sys.argv) == 3 and sys.argv[1] == "--plain":
         print(json.dumps({"us": per_step_us(sys.argv[2], PLAIN_STEPS, 1)}))
@@ -133,7 +119,7 @@ def main() -> None:
     print(f"{'variant':34s} {'compiled us':>12s} {'plain us':>10s} {'plain/compiled':>15s}")
     for variant in ("mission", "mission-rules-every-step", "rk4"):
         compiled = per_step_us(variant, 47_000, 5)
-        baseline = plain(variant)
+        baseline = run_plain(__file__, variant)["us"]
         print(f"{variant:34s} {compiled:12.2f} {baseline:10.1f} {baseline / compiled:15.0f}")
         if variant == "mission":
             print(

@@ -10,13 +10,11 @@ Target: docking real-time factor >= 3000.
 """
 
 import json
-import os
 import statistics
-import subprocess
 import sys
 import time
 
-from _common import machine
+from _common import machine, run_plain
 from uuvtwin.core.scenarios.presets import preset
 from uuvtwin.core.scenarios.run import simulate
 
@@ -32,18 +30,6 @@ def rtf(name: str, seed: int, duration: float | None = None) -> float:
     return float(summary["sim_time_s"]) / (time.perf_counter() - t0)
 
 
-def plain_rtf(name: str) -> float:
-    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
-    out = subprocess.run(
-        [sys.executable, __file__, "--plain", name],
-        env=env,
-        check=True,
-        capture_output=True,
-        text=True,
-    )
-    return float(json.loads(out.stdout)["rtf"])
-
-
 def main() -> None:
     if len(sys.argv) == 3 and sys.argv[1] == "--plain":
         print(json.dumps({"rtf": rtf(sys.argv[2], 1, duration=10.0)}))
@@ -53,7 +39,7 @@ def main() -> None:
         rtf(name, 1, duration=5.0)  # compile (or load the cache) outside the timing
         factors = [rtf(name, seed) for seed in seeds]
         median = statistics.median(factors)
-        baseline = plain_rtf(name)
+        baseline = run_plain(__file__, name)["rtf"]
         print(
             f"{name:8s} real-time factor median {median:7.0f}x (min {min(factors):.0f}, "
             f"max {max(factors):.0f}, seeds {seeds.start}-{seeds.stop - 1}); plain Python "
