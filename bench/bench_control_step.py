@@ -19,49 +19,20 @@ import numba
 import numpy as np
 
 from _common import best, machine, run_plain
-from uuvtwin.core.environment.sea import calm, water_velocity
+from uuvtwin.core.environment.sea import calm
+from uuvtwin.core.scenarios.models import Scenario
 from uuvtwin.core.scenarios.presets import apply_overrides, preset
-from uuvtwin.core.scenarios.run import (
-    G_T0,
-    GUIDANCE_STATE_SIZE,
-    STATE_SIZE,
-    Prepared,
-    fly,
-    new_autopilot_state,
-    prepare,
-)
+from uuvtwin.core.scenarios.run import Prepared, advance, prepare, take_off
 from uuvtwin.core.vehicle.dynamics import new_workspace, rk4_step
 
 TARGET_US = 3.0
 PLAIN_STEPS = 300
 
 
-def fly_steps(prep: Prepared, dt: float, n: int) -> int:
-    out_x = np.empty((n + 1, STATE_SIZE))
-    out_u = np.empty((n + 1, 3))
-    out_ref = np.empty((n + 1, 3))
-    g = np.zeros(GUIDANCE_STATE_SIZE)
-    g[G_T0] = -1.0
-    x = prep.x0.copy()
-    return int(
-        fly(
-            prep.model,
-            prep.ocean,
-            prep.path,
-            prep.autopilot,
-            prep.law,
-            x,
-            new_autopilot_state(),
-            g,
-            prep.currents,
-            dt,
-            0,
-            n,
-            out_x,
-            out_u,
-            out_ref,
-        )
-    )
+def fly_steps(scenario: Scenario, prep: Prepared, n: int) -> int:
+    flight = take_off(scenario, prep)
+    advance(flight, n)
+    return flight.k
 
 
 @numba.njit
@@ -75,11 +46,9 @@ def rk4_many(
     dt: float,
     work: np.ndarray,
 ) -> None:
-    water0 = water_velocity(ocean, currents[0], x[0], x[1], x[2], 0.0)
     for k in range(n):
-        water1 = water_velocity(ocean, currents[k + 1], x[0], x[1], x[2], (k + 1) * dt)
-        rk4_step(m, ocean, k * dt, x, u, water0, water1, dt, work)
-        water0 = water1
+        c0, c1 = currents[k], currents[k + 1]
+        rk4_step(m, ocean, k * dt, x, u, (c0[0], c0[1], c0[2]), (c1[0], c1[1], c1[2]), dt, work)
 
 
 def cruising(prep: Prepared) -> np.ndarray:
@@ -106,9 +75,9 @@ def per_step_us(variant: str, n: int, repeats: int) -> float:
             repeats,
         )
         return seconds / n * 1e6
-    steps = fly_steps(prep, dt, min(n, 10))  # compile outside the timing
-    steps = fly_steps(prep, dt, n)
-    return best(lambda: fly_steps(prep, dt, n), repeats) / steps * 1e6
+    fly_steps(scenario, prep, 10)  # compile outside the timing
+    steps = fly_steps(scenario, prep, n)
+    return best(lambda: fly_steps(scenario, prep, n), repeats) / steps * 1e6
 
 
 def main() -> None:

@@ -1,4 +1,4 @@
-"""The water the vehicle moves in: the current plus the waves' orbital motion.
+"""The sea the vehicle moves in: its waves, bounded for the hot path, and their orbital motion.
 
 The wave field is bounded once (:func:`sea`) so the hot path can skip it where it cannot
 matter: below ``orbital_depth`` and, for the surface, deeper than ``crest``.
@@ -29,15 +29,13 @@ def sea(waves: WaveField) -> Sea:
 
 
 @jit
-def water_velocity(
-    ocean: Sea, current: np.ndarray, x: float, y: float, z: float, t: float
-) -> tuple[float, float, float]:
-    """NED velocity of the water (m/s) at a point: current plus wave orbital velocity."""
+def orbital(ocean: Sea, x: float, y: float, z: float, t: float) -> tuple[float, float, float]:
+    """NED velocity (m/s) of the water's wave orbital motion at a point; zero deep down."""
     if z >= ocean.orbital_depth:
-        return current[0], current[1], current[2]
-    orbital = np.zeros(6)
-    orbital_velocity(ocean.waves, x, y, z, t, orbital[:3], orbital[3:])
-    return current[0] + orbital[0], current[1] + orbital[1], current[2] + orbital[2]
+        return 0.0, 0.0, 0.0
+    out = np.zeros(6)
+    orbital_velocity(ocean.waves, x, y, z, t, out[:3], out[3:])
+    return out[0], out[1], out[2]
 
 
 def calm() -> Sea:

@@ -85,6 +85,13 @@ class Scenario(Strict):
     name: str = Field("custom", description="preset name or a user's label")
     dt: float = Field(0.02, gt=0, le=0.1, description="s, integration and control step")
     duration: float = Field(600.0, gt=0, description="s, simulated time limit")
+    wave_sample_period: float = Field(
+        0.1,
+        gt=0,
+        le=1.0,
+        description="s, the waves' orbital velocity is sampled at this period and "
+        "interpolated linearly (wave periods are seconds)",
+    )
     vehicle: VehicleSettings = VehicleSettings()
     environment: EnvironmentSettings = EnvironmentSettings()
     autopilot: AutopilotSettings = AutopilotSettings()

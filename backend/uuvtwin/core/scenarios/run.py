@@ -31,7 +31,7 @@ from uuvtwin.core.control.guidance import (
 )
 from uuvtwin.core.control.pid import ssa
 from uuvtwin.core.environment.current import CurrentProcess
-from uuvtwin.core.environment.sea import Sea, sea, water_velocity
+from uuvtwin.core.environment.sea import Sea, orbital, sea
 from uuvtwin.core.environment.seabed import Seabed, seabed_from_settings
 from uuvtwin.core.environment.waves import wave_field
 from uuvtwin.core.scenarios.models import DockingMission, Scenario, SpiralMission
@@ -50,7 +50,8 @@ DOCKING = 1
 # started moving, and what happened at the dock's entry plane.
 G_S, G_T0, G_CROSSED, G_T_CROSS, G_RADIAL, G_HEADING, G_CRAB, G_ATTACK = range(8)
 G_NOSE, G_NOSE_N, G_PSI = 8, 9, 12  # nose: distance to the entry plane, NED (3), heading
-GUIDANCE_STATE_SIZE = 13
+G_WAVE_K, G_WAVE_A, G_WAVE_B = 13, 14, 17  # orbital velocity samples: first step, two (3)
+GUIDANCE_STATE_SIZE = 20
 
 
 class MissionLaw(NamedTuple):
@@ -134,6 +135,41 @@ def entry_plane_crossing(
 
 
 @jit
+def water(
+    ocean: Sea,
+    g: np.ndarray,
+    currents: np.ndarray,
+    x: np.ndarray,
+    k: int,
+    dt: float,
+    wave_steps: int,
+) -> tuple[float, float, float]:
+    """Water velocity (NED, m/s) at step k: the current plus the waves' orbital velocity.
+
+    The orbital velocity is sampled every ``wave_steps`` steps, at the vehicle's position
+    of the moment, and interpolated linearly in between: wave periods are seconds and wave
+    lengths tens of metres, while the vehicle moves 15 cm between samples. The samples live
+    in g, so chunked runs give the same result.
+    """
+    k0 = int(g[G_WAVE_K])
+    if g[G_WAVE_K] < 0.0 or k < k0 or k > k0 + 2 * wave_steps:  # no usable samples
+        k0 = k
+        g[G_WAVE_A : G_WAVE_A + 3] = orbital(ocean, x[0], x[1], x[2], k * dt)
+        g[G_WAVE_B : G_WAVE_B + 3] = orbital(ocean, x[0], x[1], x[2], (k + wave_steps) * dt)
+    elif k > k0 + wave_steps:  # move the window on by one sample
+        k0 += wave_steps
+        g[G_WAVE_A : G_WAVE_A + 3] = g[G_WAVE_B : G_WAVE_B + 3]
+        g[G_WAVE_B : G_WAVE_B + 3] = orbital(ocean, x[0], x[1], x[2], (k0 + wave_steps) * dt)
+    g[G_WAVE_K] = k0
+    f = (k - k0) / wave_steps
+    return (
+        currents[k, 0] + g[G_WAVE_A] + f * (g[G_WAVE_B] - g[G_WAVE_A]),
+        currents[k, 1] + g[G_WAVE_A + 1] + f * (g[G_WAVE_B + 1] - g[G_WAVE_A + 1]),
+        currents[k, 2] + g[G_WAVE_A + 2] + f * (g[G_WAVE_B + 2] - g[G_WAVE_A + 2]),
+    )
+
+
+@jit
 def fly(
     m: VehicleModel,
     ocean: Sea,
@@ -145,6 +181,7 @@ def fly(
     g: np.ndarray,
     currents: np.ndarray,
     dt: float,
+    wave_steps: int,
     k_begin: int,
     k_end: int,
     out_x: np.ndarray,
@@ -156,7 +193,6 @@ def fly(
     than k_end when the vehicle crossed the dock's entry plane (that state is row k)."""
     u_cmd = np.zeros(3)
     work = np.zeros((5, STATE_SIZE))  # RK4 scratch
-    water0 = water_velocity(ocean, currents[k_begin], x[0], x[1], x[2], k_begin * dt)
     for k in range(k_begin, k_end):
         t = k * dt
         p = x[0:3]
@@ -198,14 +234,11 @@ def fly(
             for i in range(3):
                 out_ref[k, i] = math.nan
 
-        # The water is sampled once a step, at the step's start position for its end time,
-        # and goes linearly in between: the vehicle moves 3 cm in a step, the waves' length
-        # scale is tens of metres, so the position lag costs nothing that matters.
-        water1 = water_velocity(ocean, currents[k + 1], x[0], x[1], x[2], t + dt)
+        water0 = water(ocean, g, currents, x, k, dt, wave_steps)
+        water1 = water(ocean, g, currents, x, k + 1, dt, wave_steps)
         if law.kind == DOCKING:
             remember_nose(law, g, x)
         rk4_step(m, ocean, t, x, u_cmd, water0, water1, dt, work)
-        water0 = water1
         x[5] = ssa(x[5])
         if law.kind == DOCKING and entry_plane_crossing(law, g, t, dt, x):
             return k + 1
@@ -343,6 +376,68 @@ def sample_path(path: Path, length: float, step: float) -> np.ndarray:
     return out
 
 
+@dataclass
+class Flight:
+    """A run between two chunks: the loop's state and the trace rows written so far."""
+
+    prep: Prepared
+    dt: float
+    wave_steps: int
+    x: np.ndarray
+    pid: np.ndarray
+    g: np.ndarray
+    out_x: np.ndarray
+    out_u: np.ndarray
+    out_ref: np.ndarray
+    k: int = 0
+    """Next step; rows 0..k-1 of the outputs are written."""
+
+
+def take_off(scenario: Scenario, prep: Prepared) -> Flight:
+    """A flight at t = 0 with room for the scenario's whole duration."""
+    dt = scenario.dt
+    n = round(scenario.duration / dt)
+    g = np.zeros(GUIDANCE_STATE_SIZE)
+    g[G_T0] = -1.0
+    g[G_WAVE_K] = -1.0
+    return Flight(
+        prep=prep,
+        dt=dt,
+        wave_steps=max(1, round(scenario.wave_sample_period / dt)),
+        x=prep.x0.copy(),
+        pid=new_autopilot_state(),
+        g=g,
+        out_x=np.full((n + 1, STATE_SIZE), np.nan),
+        out_u=np.full((n + 1, 3), np.nan),
+        out_ref=np.full((n + 1, 3), np.nan),
+    )
+
+
+def advance(flight: Flight, k_end: int) -> bool:
+    """Fly on to step k_end; False when the flight ended early (entry plane, or not finite)."""
+    p = flight.prep
+    k_next = fly(
+        p.model,
+        p.ocean,
+        p.path,
+        p.autopilot,
+        p.law,
+        flight.x,
+        flight.pid,
+        flight.g,
+        p.currents,
+        flight.dt,
+        flight.wave_steps,
+        flight.k,
+        k_end,
+        flight.out_x,
+        flight.out_u,
+        flight.out_ref,
+    )
+    flight.k = k_next
+    return k_next == k_end and bool(np.all(np.isfinite(flight.x)))
+
+
 def simulate(
     scenario: Scenario,
     seed: int,
@@ -352,59 +447,39 @@ def simulate(
     """Run a scenario to its end (duration, or the dock's entry plane)."""
     wall0 = time.perf_counter()
     prep = prepare(scenario, seed)
-    dt = scenario.dt
-    n = round(scenario.duration / dt)
-    out_x = np.full((n + 1, STATE_SIZE), np.nan)
-    out_u = np.full((n + 1, 3), np.nan)
-    out_ref = np.full((n + 1, 3), np.nan)
-    x = prep.x0.copy()
-    pid = new_autopilot_state()
-    g = np.zeros(GUIDANCE_STATE_SIZE)
-    g[G_T0] = -1.0
-    per_chunk = max(1, round(chunk / dt))
-    k = 0
-    while k < n:
-        k_end = min(n, k + per_chunk)
-        k_next = fly(
-            prep.model,
-            prep.ocean,
-            prep.path,
-            prep.autopilot,
-            prep.law,
-            x,
-            pid,
-            g,
-            prep.currents,
-            dt,
-            k,
-            k_end,
-            out_x,
-            out_u,
-            out_ref,
-        )
+    flight = take_off(scenario, prep)
+    n = flight.out_x.shape[0] - 1
+    per_chunk = max(1, round(chunk / flight.dt))
+    while flight.k < n:
+        going = advance(flight, min(n, flight.k + per_chunk))
         if progress is not None:
-            progress(k_next * dt, scenario.duration)
-        k = k_next
-        if k_next < k_end or not np.all(np.isfinite(x)):
+            progress(flight.k * flight.dt, scenario.duration)
+        if not going:
             break
-    out_x[k] = x
-    out_u[k] = out_u[k - 1]  # the last command still acts at the end
-    s_target = target_distance(prep.law, g, k * dt, float(g[G_S]))
-    if not math.isnan(s_target):
-        out_ref[k] = path_point(prep.path, s_target)
-    rows = k + 1
-    trace = Trace(
-        t=np.arange(rows) * dt,
-        eta=out_x[:rows, 0:6],
-        nu=out_x[:rows, 6:12],
-        actuators=out_x[:rows, 12:15],
-        u=out_u[:rows],
-        desired=out_ref[:rows],
-        current=prep.currents[:rows],
-        path=sample_path(prep.path, float(g[G_S]) + 50.0, 1.0),
-    )
-    summary = summarise(scenario, seed, trace, g, time.perf_counter() - wall0)
+    trace = land(flight)
+    summary = summarise(scenario, seed, trace, flight.g, time.perf_counter() - wall0)
     return RunResult(summary=summary, trace=trace, seabed=prep.seabed)
+
+
+def land(flight: Flight) -> Trace:
+    """The trace up to the flight's last state (the row at step k)."""
+    k, p, g = flight.k, flight.prep, flight.g
+    flight.out_x[k] = flight.x
+    flight.out_u[k] = flight.out_u[k - 1]  # the last command still acts at the end
+    s_target = target_distance(p.law, g, k * flight.dt, float(g[G_S]))
+    if not math.isnan(s_target):
+        flight.out_ref[k] = path_point(p.path, s_target)
+    rows = k + 1
+    return Trace(
+        t=np.arange(rows) * flight.dt,
+        eta=flight.out_x[:rows, 0:6],
+        nu=flight.out_x[:rows, 6:12],
+        actuators=flight.out_x[:rows, 12:15],
+        u=flight.out_u[:rows],
+        desired=flight.out_ref[:rows],
+        current=p.currents[:rows],
+        path=sample_path(p.path, float(g[G_S]) + 50.0, 1.0),
+    )
 
 
 def summarise(
