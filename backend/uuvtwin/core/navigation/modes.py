@@ -1,0 +1,53 @@
+"""The four navigation modes of the paper's Fig. 7, chosen by the distance to the dock.
+
+I remote (INS + DVL), II medium-long (USBL added), III medium-short (camera added), IV final
+(photodetector added). The hand-over distances are the paper's 1000 / 50 / 30 m, settings.
+A mode changes only when the distance has gone past its threshold by the hysteresis, so a
+vehicle that wavers at a boundary does not flicker between two modes.
+"""
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from uuvtwin.core._jit import jit
+
+REMOTE, MEDIUM_LONG, MEDIUM_SHORT, FINAL = 1, 2, 3, 4
+NAMES = {REMOTE: "I", MEDIUM_LONG: "II", MEDIUM_SHORT: "III", FINAL: "IV"}
+
+
+class ModeSettings(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    usbl_distance: float = Field(1000.0, gt=0, description="m, mode I -> II (paper: 1000 m)")
+    camera_distance: float = Field(50.0, gt=0, description="m, mode II -> III (paper: 50 m)")
+    light_distance: float = Field(30.0, gt=0, description="m, mode III -> IV (paper: 30 m)")
+    hysteresis: float = Field(
+        0.01, ge=0, lt=0.5, description="share of each threshold to go past before a change"
+    )
+
+    @model_validator(mode="after")
+    def _ordered(self) -> "ModeSettings":
+        if not self.usbl_distance > self.camera_distance > self.light_distance:
+            raise ValueError(
+                "thresholds must be ordered usbl_distance > camera_distance > light_distance, "
+                f"got {self.usbl_distance}, {self.camera_distance}, {self.light_distance}"
+            )
+        return self
+
+
+@jit
+def mode_for(
+    distance: float, mode: int, thresholds: tuple[float, float, float], hysteresis: float
+) -> int:
+    """The mode for an estimated distance (m) to the dock, given the current mode (0: none yet)."""
+    target = REMOTE
+    for i in range(3):
+        if distance <= thresholds[i]:
+            target = REMOTE + i + 1
+    if mode == 0 or target == mode:
+        return target
+    # leave the current mode only past the threshold between it and the target by the margin
+    if target > mode:
+        edge = thresholds[target - 2]
+        return target if distance <= edge * (1.0 - hysteresis) else mode
+    edge = thresholds[mode - 2]
+    return target if distance > edge * (1.0 + hysteresis) else mode
