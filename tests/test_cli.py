@@ -105,8 +105,23 @@ def test_malformed_scenario_file_names_the_problem(tmp_path, capsys):
 
 def test_a_terminal_gets_a_progress_bar():
     import os
+    import threading
 
     master, slave = os.openpty()
+    chunks: list[bytes] = []
+
+    def drain() -> None:  # keep reading, or a full pty buffer would block the child
+        while True:
+            try:
+                data = os.read(master, 65536)
+            except OSError:
+                return
+            if not data:
+                return
+            chunks.append(data)
+
+    reader = threading.Thread(target=drain, daemon=True)
+    reader.start()
     try:
         proc = subprocess.run(
             [
@@ -124,17 +139,9 @@ def test_a_terminal_gets_a_progress_bar():
             text=True,
             timeout=300,
         )
-        os.close(slave)
-        chunks = []
-        while True:
-            try:
-                data = os.read(master, 65536)
-            except OSError:
-                break
-            if not data:
-                break
-            chunks.append(data)
     finally:
+        os.close(slave)
+        reader.join(timeout=10)
         os.close(master)
     assert proc.returncode == 0
     screen = b"".join(chunks).decode(errors="replace")

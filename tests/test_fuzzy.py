@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 from pydantic import ValidationError
 
 from uuvtwin.core.control.fuzzy import (
+    MU_EPS,
     PAPER_DKD,
     PAPER_DKI,
     PAPER_DKP,
@@ -52,6 +53,7 @@ def oracle(
         for r in range(7):  # all 49 rules, no shortcut
             for c in range(7):
                 strength = min(mu_e[r], mu_ec[c])
+                strength = 0.0 if strength <= MU_EPS else strength  # rounding, not a firing
                 agg = np.fmax(agg, np.fmin(strength, out_mf[table[r][c]]))
         result.append(0.0 if agg.max() == 0.0 else float(fuzz.defuzz(universe, agg, "centroid")))
     return result

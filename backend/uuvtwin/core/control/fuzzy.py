@@ -57,6 +57,8 @@ TERMS: tuple[str, ...] = ("NB", "NM", "NS", "ZO", "PS", "PM", "PB")
 N_TERMS = 7
 UNIVERSE_MIN = -6.0
 UNIVERSE_MAX = 6.0
+MU_EPS = 1e-12
+"""Memberships at or below this count as zero (floating-point rounding at a foot)."""
 CAND_SIZE = 2 + 4 * N_TERMS + 9 * (N_TERMS * (N_TERMS - 1) // 2)
 """Scratch size for :func:`clipped_centroid`: the two ends, 4 corners per term, and up to 9
 crossings per pair of terms."""
@@ -435,14 +437,16 @@ def fuzzy_infer(ft: FuzzyTables, e_q: float, ec_q: float) -> tuple[float, float,
     abc = ft.in_abc
     ne = 0
     nec = 0
+    # A membership below MU_EPS is rounding at a triangle's foot, not a rule firing: with
+    # it, a set clipped at 1e-16 would decide the centroid alone (hypothesis found one).
     for t in range(N_TERMS):
         m = tri(abc[t, 0], abc[t, 1], abc[t, 2], e_q)
-        if m > 0.0:
+        if m > MU_EPS:
             mu_e[ne] = m
             i_e[ne] = t
             ne += 1
         m = tri(abc[t, 0], abc[t, 1], abc[t, 2], ec_q)
-        if m > 0.0:
+        if m > MU_EPS:
             mu_ec[nec] = m
             i_ec[nec] = t
             nec += 1

@@ -1,0 +1,136 @@
+"""The compiled mission loop: environment -> guidance -> autopilot -> vehicle, step by step."""
+
+import math
+
+import numpy as np
+
+from uuvtwin.core._jit import jit
+from uuvtwin.core.control.autopilot import Autopilot, autopilot_step
+from uuvtwin.core.control.guidance import Path, carrot, path_point, project
+from uuvtwin.core.control.pid import ssa
+from uuvtwin.core.environment.sea import Sea, orbital
+from uuvtwin.core.scenarios.mission import (
+    DOCKING,
+    G_ATTACK,
+    G_CRAB,
+    G_S,
+    G_WAVE_A,
+    G_WAVE_B,
+    G_WAVE_K,
+    MissionLaw,
+    entry_plane_crossing,
+    remember_nose,
+    target_distance,
+)
+from uuvtwin.core.vehicle.dynamics import STATE_SIZE, VehicleModel, rk4_step, rotation_rows
+
+
+@jit
+def water(
+    ocean: Sea,
+    g: np.ndarray,
+    currents: np.ndarray,
+    x: np.ndarray,
+    k: int,
+    dt: float,
+    wave_steps: int,
+) -> tuple[float, float, float]:
+    """Water velocity (NED, m/s) at step k: the current plus the waves' orbital velocity.
+
+    The orbital velocity is sampled every ``wave_steps`` steps, at the vehicle's position
+    of the moment, and interpolated linearly in between: wave periods are seconds and wave
+    lengths tens of metres, while the vehicle moves 15 cm between samples. The samples live
+    in g, so chunked runs give the same result.
+    """
+    k0 = int(g[G_WAVE_K])
+    if g[G_WAVE_K] < 0.0 or k < k0 or k > k0 + 2 * wave_steps:  # no usable samples
+        k0 = k
+        g[G_WAVE_A : G_WAVE_A + 3] = orbital(ocean, x[0], x[1], x[2], k * dt)
+        g[G_WAVE_B : G_WAVE_B + 3] = orbital(ocean, x[0], x[1], x[2], (k + wave_steps) * dt)
+    elif k > k0 + wave_steps:  # move the window on by one sample
+        k0 += wave_steps
+        g[G_WAVE_A : G_WAVE_A + 3] = g[G_WAVE_B : G_WAVE_B + 3]
+        g[G_WAVE_B : G_WAVE_B + 3] = orbital(ocean, x[0], x[1], x[2], (k0 + wave_steps) * dt)
+    g[G_WAVE_K] = k0
+    f = (k - k0) / wave_steps
+    return (
+        currents[k, 0] + g[G_WAVE_A] + f * (g[G_WAVE_B] - g[G_WAVE_A]),
+        currents[k, 1] + g[G_WAVE_A + 1] + f * (g[G_WAVE_B + 1] - g[G_WAVE_A + 1]),
+        currents[k, 2] + g[G_WAVE_A + 2] + f * (g[G_WAVE_B + 2] - g[G_WAVE_A + 2]),
+    )
+
+
+@jit
+def fly(
+    m: VehicleModel,
+    ocean: Sea,
+    path: Path,
+    ap: Autopilot,
+    law: MissionLaw,
+    x: np.ndarray,
+    pid: np.ndarray,
+    g: np.ndarray,
+    currents: np.ndarray,
+    dt: float,
+    wave_steps: int,
+    k_begin: int,
+    k_end: int,
+    out_x: np.ndarray,
+    out_u: np.ndarray,
+    out_ref: np.ndarray,
+) -> int:
+    """Steps k_begin..k_end-1 in place; row k of the outputs holds the state at t = k dt,
+    the command applied from then and the target point. Returns the next k, which is less
+    than k_end when the vehicle crossed the dock's entry plane (that state is row k)."""
+    u_cmd = np.zeros(3)
+    work = np.zeros((5, STATE_SIZE))  # RK4 scratch
+    for k in range(k_begin, k_end):
+        t = k * dt
+        p = x[0:3]
+        s = project(path, p, g[G_S])
+        g[G_S] = s
+        s_target = target_distance(law, g, t, s)
+        moving = not math.isnan(s_target)
+        e_distance = s_target - s if moving else 0.0
+        aim = carrot(path, s, ap.lookahead)
+
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rotation_rows(x[3], x[4], x[5])
+        vn = r00 * x[6] + r01 * x[7] + r02 * x[8]
+        ve = r10 * x[6] + r11 * x[7] + r12 * x[8]
+        vd = r20 * x[6] + r21 * x[7] + r22 * x[8]
+        horizontal = math.hypot(vn, ve)
+        if math.hypot(horizontal, vd) > ap.min_course_speed:
+            # Crab angle (course - heading) and angle of attack (pitch - flight path), low
+            # passed: steering heading + crab to the line of sight makes the course follow it
+            # with the heading's clean rate for damping.
+            blend = dt / (ap.drift_time_constant + dt)
+            crab = ssa(math.atan2(ve, vn) - x[5])
+            attack = ssa(x[4] - math.atan2(-vd, horizontal))
+            g[G_CRAB] += blend * ssa(crab - g[G_CRAB])
+            g[G_ATTACK] += blend * ssa(attack - g[G_ATTACK])
+            g[G_CRAB] = min(max(g[G_CRAB], -ap.max_crab), ap.max_crab)
+            g[G_ATTACK] = min(max(g[G_ATTACK], -ap.max_attack), ap.max_attack)
+        dn, de, dd = aim[0] - p[0], aim[1] - p[1], max(aim[2], ap.min_depth) - p[2]
+        e_heading = ssa(x[5] + g[G_CRAB] - math.atan2(de, dn))
+        e_pitch = ssa(x[4] - g[G_ATTACK] - math.atan2(-dd, math.hypot(dn, de)))
+        autopilot_step(ap, pid, e_distance, e_pitch, e_heading, law.speed, dt, k, u_cmd)
+
+        for i in range(STATE_SIZE):
+            out_x[k, i] = x[i]
+        for i in range(3):
+            out_u[k, i] = u_cmd[i]
+        if moving:
+            out_ref[k, 0], out_ref[k, 1], out_ref[k, 2] = path_point(path, s_target)
+        else:
+            for i in range(3):
+                out_ref[k, i] = math.nan
+
+        water0 = water(ocean, g, currents, x, k, dt, wave_steps)
+        water1 = water(ocean, g, currents, x, k + 1, dt, wave_steps)
+        if law.kind == DOCKING:
+            remember_nose(law, g, x)
+        rk4_step(m, ocean, t, x, u_cmd, water0, water1, dt, work)
+        x[5] = ssa(x[5])
+        if law.kind == DOCKING and entry_plane_crossing(law, g, t, dt, x):
+            return k + 1
+    return k_end

@@ -1,0 +1,160 @@
+"""The missions' geometry and time laws: the path to follow, how the target point moves
+along it, and the dock's entry plane that ends a docking.
+
+The loop keeps its memory in one float array (indices ``G_*``): where the vehicle is on
+the path, when the target point started, what happened at the entry plane, the crab and
+attack estimates, and the wave samples.
+"""
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from uuvtwin.core._jit import jit
+from uuvtwin.core.control.guidance import Path, helix_path, polyline_path
+from uuvtwin.core.control.pid import ssa
+from uuvtwin.core.scenarios.models import DockingMission, Scenario, SpiralMission
+from uuvtwin.core.vehicle.dynamics import rotation_rows
+
+SPIRAL = 0
+DOCKING = 1
+
+G_S, G_T0, G_CROSSED, G_T_CROSS, G_RADIAL, G_HEADING, G_CRAB, G_ATTACK = range(8)
+G_NOSE, G_NOSE_N, G_PSI = 8, 9, 12  # nose: distance to the entry plane, NED (3), heading
+G_WAVE_K, G_WAVE_A, G_WAVE_B = 13, 14, 17  # orbital velocity samples: first step, two (3)
+GUIDANCE_STATE_SIZE = 20
+
+
+class MissionLaw(NamedTuple):
+    """How the target point moves, and the dock's entry plane (docking only)."""
+
+    kind: int
+    speed: float
+    """m/s, speed of the target point along the path."""
+    s_start: float
+    """m, arc length where the target point starts (the spiral's start)."""
+    acceleration_time: float
+    dock_entry: np.ndarray
+    dock_axis: np.ndarray
+    dock_heading: float
+    nose: float
+    """m, nose ahead of the centre of buoyancy."""
+
+
+@jit
+def target_distance(law: MissionLaw, g: np.ndarray, t: float, s: float) -> float:
+    """Arc length of the target point at time t (NaN before it starts)."""
+    if law.kind == SPIRAL:
+        if g[G_T0] < 0.0:
+            if s < law.s_start:
+                return math.nan
+            g[G_T0] = t  # the spiral's time starts when the vehicle reaches its start
+        return law.s_start + law.speed * (t - g[G_T0])
+    ta = law.acceleration_time
+    if t < ta:
+        return 0.5 * law.speed * t * t / ta
+    return law.speed * (t - 0.5 * ta)
+
+
+@jit
+def nose(law: MissionLaw, x: np.ndarray) -> tuple[float, float, float]:
+    """NED position of the vehicle's nose."""
+    (r00, _, _), (r10, _, _), (r20, _, _) = rotation_rows(x[3], x[4], x[5])
+    return x[0] + law.nose * r00, x[1] + law.nose * r10, x[2] + law.nose * r20
+
+
+@jit
+def plane_distance(law: MissionLaw, p: tuple[float, float, float]) -> float:
+    """Signed distance (m) of a point ahead of the dock's entry plane."""
+    e, axis = law.dock_entry, law.dock_axis
+    return (p[0] - e[0]) * axis[0] + (p[1] - e[1]) * axis[1] + (p[2] - e[2]) * axis[2]
+
+
+@jit
+def remember_nose(law: MissionLaw, g: np.ndarray, x: np.ndarray) -> None:
+    """Keep the nose's place, its distance to the entry plane and the heading for the next
+    step's crossing test."""
+    b = nose(law, x)
+    g[G_NOSE_N], g[G_NOSE_N + 1], g[G_NOSE_N + 2] = b
+    g[G_NOSE] = plane_distance(law, b)
+    g[G_PSI] = x[5]
+
+
+@jit
+def entry_plane_crossing(
+    law: MissionLaw, g: np.ndarray, t: float, dt: float, x: np.ndarray
+) -> bool:
+    """Record where the nose crossed the dock's entry plane during the step that ended in x
+    (the step began with :func:`remember_nose`)."""
+    b = nose(law, x)
+    d_old = g[G_NOSE]
+    d_new = plane_distance(law, b)
+    if not (d_old < 0.0 <= d_new):
+        return False
+    # Within one step (3 cm) the nose moves on a straight line to well under a millimetre.
+    f = -d_old / (d_new - d_old)
+    radial2 = 0.0  # the crossing point lies in the plane: its distance to the entry is radial
+    for i in range(3):
+        rel = g[G_NOSE_N + i] + f * (b[i] - g[G_NOSE_N + i]) - law.dock_entry[i]
+        radial2 += rel * rel
+    psi = g[G_PSI] + f * ssa(x[5] - g[G_PSI])
+    g[G_CROSSED] = 1.0
+    g[G_T_CROSS] = t + f * dt
+    g[G_RADIAL] = math.sqrt(radial2)
+    g[G_HEADING] = abs(ssa(psi - law.dock_heading))
+    return True
+
+
+def docking_path(start: np.ndarray, mission: DockingMission, heading: float) -> Path:
+    """Glide down to dock depth, run onto the dock's axis, then along it into the dock."""
+    entry = np.array(mission.dock_position, dtype=float)
+    axis = np.array([math.cos(heading), math.sin(heading), 0.0])
+    final = entry - mission.final_leg * axis
+    points = [start.copy()]
+    run = final[:2] - start[:2]
+    horizontal = float(np.hypot(*run))
+    glide = (entry[2] - start[2]) / math.tan(mission.descent_angle)
+    if 1.0 < glide < horizontal - 1.0:
+        points.append(np.array([*(start[:2] + run * glide / horizontal), entry[2]]))
+    points += [final, entry]
+    return polyline_path(np.array(points))
+
+
+def plan(scenario: Scenario, x0: np.ndarray) -> tuple[Path, MissionLaw]:
+    """The path and the time law of the scenario's mission, from the initial state x0."""
+    mission = scenario.mission
+    nose = scenario.vehicle.x_cb_from_nose
+    if isinstance(mission, SpiralMission):
+        path = helix_path(
+            mission.lead_in,
+            mission.center,
+            mission.radius,
+            mission.depth0,
+            mission.angular_rate,
+            mission.descent_rate,
+        )
+        law = MissionLaw(
+            SPIRAL,
+            math.hypot(mission.radius * mission.angular_rate, mission.descent_rate),
+            float(path.s_points[-1]),
+            0.0,
+            np.zeros(3),
+            np.zeros(3),
+            0.0,
+            nose,
+        )
+    else:
+        heading = mission.dock_heading if mission.dock_heading is not None else x0[5]
+        path = docking_path(x0[:3], mission, heading)
+        law = MissionLaw(
+            DOCKING,
+            mission.approach_speed,
+            0.0,
+            mission.acceleration_time,
+            np.array(mission.dock_position, dtype=float),
+            np.array([math.cos(heading), math.sin(heading), 0.0]),
+            heading,
+            nose,
+        )
+    return path, law
