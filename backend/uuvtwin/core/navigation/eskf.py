@@ -1,0 +1,234 @@
+"""Error-state Kalman filter around the strapdown INS.
+
+The INS (:mod:`uuvtwin.core.sensors.ins`) carries the nominal state on the ellipsoid and
+integrates the bias-corrected IMU; the filter estimates its small errors
+
+    dx = [dp (NED, m), dv (NED, m/s), phi (attitude, rad), db_g (rad/s), db_a (m/s^2)]
+
+with the truth C_nb = (I + [phi x]) C_nb_est, fuses each aiding measurement as it comes,
+injects the estimate into the INS and resets dx to zero. The error dynamics are the usual
+short-term ones (Groves 2013, Sec. 14.2): dp' = dv, dv' = -[f_n x] phi - C_nb db_a,
+phi' = -C_nb db_g, biases first-order Gauss-Markov; the earth-rate couplings are left out,
+as they act over hours, not the minutes of a docking.
+"""
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from uuvtwin.core._jit import jit
+from uuvtwin.core.geodesy import Origin, radii
+from uuvtwin.core.navigation.kalman import propagate, update
+from uuvtwin.core.sensors.imu import ImuSettings
+from uuvtwin.core.sensors.ins import (
+    LAT,
+    LON,
+    H,
+    Q,
+    ins_dcm,
+    ins_ned,
+    ins_step,
+    quat_from_rotation_vector,
+    quat_mul,
+)
+
+N = 15
+P_, V_, PHI, BG, BA = 0, 3, 6, 9, 12
+CHI2_GATE_1, CHI2_GATE_3 = 10.8, 16.3  # 99.9 % of chi-square with 1 and 3 degrees of freedom
+
+
+class FilterSettings(BaseModel):
+    """Initial uncertainty and the measurement noise the filter assumes (1 sigma)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    initial_position: float = Field(2.0, gt=0, description="m, at start (a GPS fix)")
+    initial_velocity: float = Field(0.1, gt=0, description="m/s")
+    initial_attitude: float = Field(
+        math.radians(0.2), gt=0, description="rad (roll, pitch); heading as well"
+    )
+    depth_noise: float = Field(0.05, gt=0, description="m, pressure depth")
+    dvl_noise: float = Field(0.01, gt=0, description="m/s, per DVL velocity component")
+    gps_noise: float = Field(2.0, gt=0, description="m, horizontal; vertical twice that")
+    usbl_noise: float = Field(0.005, gt=0, description="share of the slant range, per axis")
+    usbl_noise_floor: float = Field(0.2, gt=0, description="m, per axis")
+
+
+class NavFilter(NamedTuple):
+    origin: Origin
+    gyro_psd: float
+    accel_psd: float
+    gyro_bias_psd: float
+    accel_bias_psd: float
+    gyro_tau: float
+    accel_tau: float
+    depth_var: float
+    dvl_var: float
+    gps_var: float
+    usbl_share: float
+    usbl_floor: float
+
+
+def nav_filter(settings: FilterSettings, imu: ImuSettings, origin: Origin) -> NavFilter:
+    return NavFilter(
+        origin=origin,
+        gyro_psd=imu.gyro_arw**2,
+        accel_psd=imu.accel_vrw**2,
+        gyro_bias_psd=2.0 * imu.gyro_bias_instability**2 / imu.gyro_bias_time_constant,
+        accel_bias_psd=2.0 * imu.accel_bias_instability**2 / imu.accel_bias_time_constant,
+        gyro_tau=imu.gyro_bias_time_constant,
+        accel_tau=imu.accel_bias_time_constant,
+        depth_var=settings.depth_noise**2,
+        dvl_var=settings.dvl_noise**2,
+        gps_var=settings.gps_noise**2,
+        usbl_share=settings.usbl_noise,
+        usbl_floor=settings.usbl_noise_floor,
+    )
+
+
+def initial_covariance(settings: FilterSettings, imu: ImuSettings) -> np.ndarray:
+    sig = np.concatenate(
+        [
+            np.full(3, settings.initial_position),
+            np.full(3, settings.initial_velocity),
+            np.full(3, settings.initial_attitude),
+            np.full(3, max(imu.gyro_bias_initial, 1e-9)),
+            np.full(3, max(imu.accel_bias_initial, 1e-9)),
+        ]
+    )
+    return np.diag(sig**2)
+
+
+class Workspace(NamedTuple):
+    Phi: np.ndarray
+    Qd: np.ndarray
+    scratch: np.ndarray
+    dx: np.ndarray
+
+
+def new_workspace() -> Workspace:
+    return Workspace(np.zeros((N, N)), np.zeros((N, N)), np.zeros((N, N)), np.zeros(N))
+
+
+@jit
+def predict(
+    nf: NavFilter,
+    ins: np.ndarray,
+    bias: np.ndarray,
+    P: np.ndarray,
+    omega: np.ndarray,
+    force: np.ndarray,
+    dt: float,
+    w: Workspace,
+) -> None:
+    """Integrate one IMU sample (mean rate, mean specific force over dt) with the biases
+    taken out, and grow the covariance."""
+    C = ins_dcm(ins)
+    f_b = force - bias[3:6]
+    ins_step(ins, omega - bias[0:3], f_b, dt)
+    f_n = C @ f_b
+    Phi, Qd = w.Phi, w.Qd
+    Phi[:, :] = 0.0
+    Qd[:, :] = 0.0
+    for i in range(N):
+        Phi[i, i] = 1.0
+    for i in range(3):
+        Phi[P_ + i, V_ + i] = dt
+        for j in range(3):
+            Phi[V_ + i, BA + j] = -C[i, j] * dt
+            Phi[PHI + i, BG + j] = -C[i, j] * dt
+        Phi[BG + i, BG + i] = 1.0 - dt / nf.gyro_tau
+        Phi[BA + i, BA + i] = 1.0 - dt / nf.accel_tau
+        Qd[V_ + i, V_ + i] = nf.accel_psd * dt
+        Qd[PHI + i, PHI + i] = nf.gyro_psd * dt
+        Qd[BG + i, BG + i] = nf.gyro_bias_psd * dt
+        Qd[BA + i, BA + i] = nf.accel_bias_psd * dt
+    # dv' = -[f_n x] phi
+    Phi[V_ + 0, PHI + 1] = f_n[2] * dt
+    Phi[V_ + 0, PHI + 2] = -f_n[1] * dt
+    Phi[V_ + 1, PHI + 0] = -f_n[2] * dt
+    Phi[V_ + 1, PHI + 2] = f_n[0] * dt
+    Phi[V_ + 2, PHI + 0] = f_n[1] * dt
+    Phi[V_ + 2, PHI + 1] = -f_n[0] * dt
+    propagate(P, Phi, Qd, w.scratch)
+
+
+@jit
+def inject(ins: np.ndarray, bias: np.ndarray, dx: np.ndarray) -> None:
+    """Move the estimated errors into the INS and the biases; dx back to zero."""
+    R_M, R_N = radii(ins[LAT])
+    ins[LAT] += dx[P_] / (R_M + ins[H])
+    ins[LON] += dx[P_ + 1] / ((R_N + ins[H]) * math.cos(ins[LAT]))
+    ins[H] -= dx[P_ + 2]
+    for i in range(3):
+        ins[3 + i] += dx[V_ + i]
+    q = quat_mul(quat_from_rotation_vector(dx[PHI], dx[PHI + 1], dx[PHI + 2]), ins[Q].copy())
+    ins[Q] = q / math.sqrt(q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2)
+    for i in range(6):
+        bias[i] += dx[BG + i]
+    dx[:] = 0.0
+
+
+@jit
+def fuse_depth(
+    nf: NavFilter, ins: np.ndarray, bias: np.ndarray, P: np.ndarray, depth: float, w: Workspace
+) -> float:
+    """A pressure depth (m). Returns the NIS (negative: rejected as an outlier)."""
+    d = ins_ned(ins, nf.origin)[2]
+    Hm = np.zeros((1, N))
+    Hm[0, P_ + 2] = 1.0
+    nis = update(P, w.dx, Hm, np.array([depth - d]), np.array([[nf.depth_var]]), CHI2_GATE_1)
+    inject(ins, bias, w.dx)
+    return nis
+
+
+@jit
+def fuse_body_velocity(
+    nf: NavFilter,
+    ins: np.ndarray,
+    bias: np.ndarray,
+    P: np.ndarray,
+    v_b: np.ndarray,
+    w: Workspace,
+) -> float:
+    """A DVL bottom-track velocity over ground in the body axes (m/s)."""
+    C = ins_dcm(ins)
+    v_n = ins[3:6].copy()
+    pred = C.T @ v_n
+    Hm = np.zeros((3, N))
+    # v_b = C^T (I - [phi x]) (v + dv)  ->  d v_b = C^T dv + C^T [v x] phi
+    vx = np.array([[0.0, -v_n[2], v_n[1]], [v_n[2], 0.0, -v_n[0]], [-v_n[1], v_n[0], 0.0]])
+    CtV = C.T @ vx
+    for i in range(3):
+        for j in range(3):
+            Hm[i, V_ + j] = C[j, i]
+            Hm[i, PHI + j] = CtV[i, j]
+    R = np.eye(3) * nf.dvl_var
+    nis = update(P, w.dx, Hm, v_b - pred, R, CHI2_GATE_3)
+    inject(ins, bias, w.dx)
+    return nis
+
+
+@jit
+def fuse_position(
+    nf: NavFilter,
+    ins: np.ndarray,
+    bias: np.ndarray,
+    P: np.ndarray,
+    fix: np.ndarray,
+    sigma_h: float,
+    sigma_v: float,
+    w: Workspace,
+) -> float:
+    """A position fix (n, e, d) in the origin's NED frame (m): GPS at the surface, USBL."""
+    n, e, d = ins_ned(ins, nf.origin)
+    Hm = np.zeros((3, N))
+    for i in range(3):
+        Hm[i, P_ + i] = 1.0
+    R = np.diag(np.array([sigma_h**2, sigma_h**2, sigma_v**2]))
+    innovation = np.array([fix[0] - n, fix[1] - e, fix[2] - d])
+    nis = update(P, w.dx, Hm, innovation, R, CHI2_GATE_3)
+    inject(ins, bias, w.dx)
+    return nis
