@@ -1,0 +1,516 @@
+"""The CCD camera in the nose: a synthetic image of the dock's light (paper Secs. 3.3.3, 3.4.3).
+
+The paper renders its camera in Unity; here the image is synthesised from the physics in
+:mod:`uuvtwin.core.sensors.optics`, so the light fades with range, blurs with scatter and
+finally sinks into the sensor's noise by itself, with no rule "visible below 50 m".
+
+The image is one channel, 8 bits: the **green channel** of an RGB sensor, the one the green
+dock light (520 nm) shows in. What goes into a pixel, in electrons:
+
+- **background**: the water's backscattered daylight (optics.ambient_radiance, over the green
+  channel's band) through the lens, the same in every pixel (no vignetting);
+- **the light**: a pinhole projection (principal point at the image centre,
+  f = (W/2)/tan(hfov/2)) of the lamp at the camera frame's (x forward, y right, z down)
+  direction (x, y, z): u = c_x + f_x y/x, v = c_y + f_y z/x; its power E·A_aperture (E the
+  direct irradiance, zero behind the camera or outside the beam cone) spread as a Gaussian of
+  σ² = σ_lens² + f²(σ_scatter(r)² + σ_source(r)²), integrated over each pixel; the aureole
+  (glow) around it, a wider Gaussian;
+- **marine snow**: a Poisson number of small bright specks per frame, each a Gaussian of
+  sub-pixel σ and a peak 10–35 % above the background (particles scatter the daylight a
+  little more than the water), that the image navigation must reject.
+
+Then the sensor: saturation at the full well, shot noise (variance = signal) and read noise
+as a Gaussian of variance signal + σ_read², the gain to DN, the dark level, rounding and
+clipping to 0–255. Exposure is fixed (no auto-exposure), so the picture darkens with depth
+as the paper's does (Sec. 4.1).
+
+**Speed.** Only a region of interest around the light is rendered pixel by pixel; there the
+signal is at least ``ROI_EPSILON`` DN above the background. Everywhere else the background is
+uniform, and its pixels are drawn from their exact 8-bit distribution (rounded, clipped
+Gaussian) by inverse-CDF lookup of a 16-bit uniform per pixel (of which most pixels need
+only the high byte), several times faster than drawing a normal per pixel. Probabilities
+below 2⁻¹⁶ per pixel are lost that way, i.e. the Gaussian's tails beyond ≈ 4.3 σ; a real
+sensor's tails are not Gaussian anyway.
+``region_of_interest=False`` renders the same image the straightforward way (the baseline of
+bench/bench_camera.py; with ``noise=False`` both give the same expected image to within
+1 DN, tested).
+"""
+
+import math
+from typing import NamedTuple
+
+import cv2
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+from scipy.special import ndtr
+
+from uuvtwin.core.sensors.optics import (
+    OpticsParams,
+    ambient_radiance,
+    blur_angle,
+    cone_factor,
+    direct_irradiance,
+    glow_irradiance,
+    light_geometry,
+    photon_energy,
+    source_angle,
+)
+from uuvtwin.core.vehicle.dynamics import rotation
+
+Vec3 = tuple[float, float, float]
+
+ROI_EPSILON = 0.02
+"""DN; beyond the region of interest the light adds less than this to any pixel."""
+_LUT_BITS = 16
+
+
+class ImageNavSettings(BaseModel):
+    """The image navigation pipeline (paper Sec. 3.4.3): Otsu, small-area removal, centroid."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+    smoothing_sigma: float = Field(
+        1.0,
+        ge=0.0,
+        le=5.0,
+        description=(
+            "px, σ of the Gaussian smoothing before Otsu's threshold (0 = none); about the "
+            "blur of a distant light, so it sharpens the light's contrast against the noise"
+        ),
+    )
+    min_area: int = Field(
+        40,
+        ge=1,
+        description=(
+            "px, smallest connected area above the noise floor kept as the light; marine snow "
+            "is smaller (at most 23 px in 1000 default frames), the default light is ≈ 100 px "
+            "at 45 m, 290 px at 30 m"
+        ),
+    )
+    noise_k: float = Field(
+        5.0,
+        gt=0.0,
+        description=(
+            "threshold floor in σ of the smoothed background: Otsu splits pure noise when "
+            "the light is faint or absent, so the threshold is never below "
+            "background + noise_k·σ (at 5σ a frame of pure noise almost never has a bright "
+            "area the size of min_area)"
+        ),
+    )
+
+
+class CameraSettings(BaseModel):
+    """The nose camera: geometry, sensor and the marine snow in front of it."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+    width: int = Field(640, ge=16, le=4096, description="px, image width")
+    height: int = Field(480, ge=16, le=4096, description="px, image height")
+    hfov: float = Field(
+        math.radians(60.0),
+        gt=0.0,
+        lt=math.radians(170.0),
+        description="rad, horizontal field of view (full angle)",
+    )
+    vfov: float | None = Field(
+        None,
+        gt=0.0,
+        lt=math.radians(170.0),
+        description=(
+            "rad, vertical field of view (full angle); null: from the aspect ratio with "
+            "square pixels, 2·atan(H/W·tan(hfov/2)) (46.8° for 640×480 at 60°)"
+        ),
+    )
+    mount_offset: Vec3 = Field(
+        (0.55, 0.0, 0.04),
+        description=(
+            "m, FRD position of the lens on the body (REMUS 100 nose tip is 0.61 m ahead of "
+            "the centre of buoyancy; the camera sits just behind it, below the photodetector)"
+        ),
+    )
+    mount_rotation: Vec3 = Field(
+        (0.0, 0.0, 0.0),
+        description=(
+            "rad, roll, pitch, yaw (zyx) of the camera frame from the body frame; zero: "
+            "looking along the body x axis, image right = body y, image down = body z"
+        ),
+    )
+    capture_rate: float = Field(25.0, gt=0.0, description="Hz, image capture (paper: 25 Hz)")
+    message_rate: float = Field(
+        10.0, gt=0.0, description="Hz, navigation messages (paper: 10 Hz, UDP port 8082)"
+    )
+    pixel_pitch: float = Field(
+        5.6e-6, gt=0.0, description="m, pixel size (a VGA 1/4-inch-class sensor)"
+    )
+    f_number: float = Field(2.0, gt=0.0, description="lens f-number (focal length / aperture)")
+    quantum_efficiency: float = Field(
+        0.4,
+        gt=0.0,
+        le=1.0,
+        description="electrons per photon at 520 nm in the green channel, Bayer filter included",
+    )
+    band_width: float = Field(
+        100.0, gt=0.0, description="nm, width of the green channel's passband (for daylight)"
+    )
+    exposure: float = Field(
+        7.5e-4,
+        gt=0.0,
+        description=(
+            "s, fixed exposure time; 0.75 ms puts daylit water at the surface just below "
+            "the full well with the default water, so the image is never blank white"
+        ),
+    )
+    gain: float = Field(0.0125, gt=0.0, description="DN per electron (the full well spans 250 DN)")
+    read_noise: float = Field(10.0, ge=0.0, description="electrons rms, read noise")
+    dark_level: float = Field(
+        8.0, ge=0.0, le=64.0, description="DN, black level of the output with no light"
+    )
+    full_well: float = Field(
+        20000.0, gt=0.0, description="electrons a pixel holds (a 5.6 µm CCD pixel)"
+    )
+    lens_blur: float = Field(
+        0.7, ge=0.0, description="px, σ of the lens and pixel crosstalk point-spread function"
+    )
+    snow_per_frame: float = Field(
+        20.0, ge=0.0, description="mean number of marine-snow specks per frame (Poisson)"
+    )
+    snow_sigma_min: float = Field(0.4, gt=0.0, description="px, smallest speck σ")
+    snow_sigma_max: float = Field(0.8, gt=0.0, le=3.0, description="px, largest speck σ")
+    snow_contrast_min: float = Field(
+        0.1,
+        ge=0.0,
+        description=(
+            "a speck's peak signal over the background's, lowest: marine snow scatters the "
+            "daylight somewhat more than the water around it"
+        ),
+    )
+    snow_contrast_max: float = Field(
+        0.35, ge=0.0, description="a speck's peak signal over the background's, highest"
+    )
+    navigation: ImageNavSettings = Field(
+        default_factory=ImageNavSettings, description="the image navigation pipeline"
+    )
+
+    @model_validator(mode="after")
+    def _check_ranges(self) -> "CameraSettings":
+        if self.snow_sigma_min > self.snow_sigma_max:
+            raise ValueError(
+                f"snow_sigma_min ({self.snow_sigma_min} px) must not exceed snow_sigma_max "
+                f"({self.snow_sigma_max} px)"
+            )
+        if self.snow_contrast_min > self.snow_contrast_max:
+            raise ValueError(
+                f"snow_contrast_min ({self.snow_contrast_min}) must not exceed "
+                f"snow_contrast_max ({self.snow_contrast_max})"
+            )
+        return self
+
+
+class CameraGeometry(NamedTuple):
+    """Pinhole and radiometry derived once from the settings."""
+
+    width: int
+    height: int
+    fx: float
+    """px, focal length for the horizontal axis, (W/2)/tan(hfov/2)."""
+    fy: float
+    """px, for the vertical axis, (H/2)/tan(vfov/2)."""
+    cx: float
+    """px, principal point: the image centre in pixel-index coordinates, (W − 1)/2."""
+    cy: float
+    aperture_area: float
+    """m², of the entrance pupil, π/4·(f/N)²."""
+    pixel_etendue: float
+    """m² sr, aperture area × solid angle of one pixel, for the background."""
+    R_cam_to_body: np.ndarray
+    """(3, 3) the mount rotation."""
+
+
+def vertical_fov(settings: CameraSettings) -> float:
+    """rad, the vertical field of view (set, or from the aspect ratio with square pixels)."""
+    if settings.vfov is not None:
+        return settings.vfov
+    return 2.0 * math.atan(settings.height / settings.width * math.tan(0.5 * settings.hfov))
+
+
+def camera_geometry(settings: CameraSettings) -> CameraGeometry:
+    """Focal lengths, principal point, aperture and étendue of the camera."""
+    fx = 0.5 * settings.width / math.tan(0.5 * settings.hfov)
+    fy = 0.5 * settings.height / math.tan(0.5 * vertical_fov(settings))
+    focal_m = fx * settings.pixel_pitch
+    aperture = math.pi / 4.0 * (focal_m / settings.f_number) ** 2
+    pixel_solid_angle = 1.0 / (fx * fy)  # sr: fx, fy are pixels per radian at the centre
+    return CameraGeometry(
+        width=settings.width,
+        height=settings.height,
+        fx=fx,
+        fy=fy,
+        cx=0.5 * (settings.width - 1),
+        cy=0.5 * (settings.height - 1),
+        aperture_area=aperture,
+        pixel_etendue=aperture * pixel_solid_angle,
+        R_cam_to_body=rotation(*settings.mount_rotation),
+    )
+
+
+def electrons_per_joule(settings: CameraSettings, optics: OpticsParams) -> float:
+    """Electrons collected per joule of 520 nm light reaching the aperture."""
+    return settings.quantum_efficiency / photon_energy(optics.wavelength)
+
+
+def background_electrons(depth: float, settings: CameraSettings, optics: OpticsParams) -> float:
+    """Mean electrons per pixel from the water's backscattered daylight at ``depth`` (m)."""
+    geom = camera_geometry(settings)
+    radiance = ambient_radiance(depth, optics) * settings.band_width  # W m⁻² sr⁻¹
+    return radiance * geom.pixel_etendue * settings.exposure * electrons_per_joule(settings, optics)
+
+
+class LightSpot(NamedTuple):
+    """The light as the sensor receives it in one exposure (electrons, pixels)."""
+
+    u: float
+    """px, projected centre, pixel-index coordinates."""
+    v: float
+    direct: float
+    """electrons in the direct spot."""
+    sigma_u: float
+    """px, σ of the direct spot along u."""
+    sigma_v: float
+    glow: float
+    """electrons in the aureole."""
+    glow_sigma_u: float
+    glow_sigma_v: float
+
+
+def light_spot(
+    camera_pos_ned: np.ndarray,
+    R_body_to_ned: np.ndarray,
+    light_pos_ned: np.ndarray,
+    light_axis_ned: np.ndarray,
+    settings: CameraSettings,
+    optics: OpticsParams,
+    geom: CameraGeometry | None = None,
+) -> LightSpot | None:
+    """Where the light lands and how much of it, or None when none reaches the sensor
+    (behind the camera or outside the beam cone)."""
+    g = camera_geometry(settings) if geom is None else geom
+    cam = np.asarray(camera_pos_ned, dtype=float)
+    rel = np.asarray(light_pos_ned, dtype=float) - cam
+    R_cam_to_ned = np.asarray(R_body_to_ned, dtype=float) @ g.R_cam_to_body
+    x, y, z = R_cam_to_ned.T @ rel
+    r, cos_off = light_geometry(
+        cam, np.asarray(light_pos_ned, float), np.asarray(light_axis_ned, float)
+    )
+    cone = cone_factor(cos_off, optics)
+    if x <= 0.0 or cone <= 0.0:
+        return None
+    incidence = x / r  # the aperture is seen at an angle: its projected area
+    to_e = g.aperture_area * incidence * settings.exposure * electrons_per_joule(settings, optics)
+    direct = direct_irradiance(r, cone, optics) * to_e
+    glow = glow_irradiance(r, cone, optics) * to_e
+    ang2 = blur_angle(r, optics) ** 2 + source_angle(r, optics) ** 2
+    lens2 = settings.lens_blur**2
+    glow2 = ang2 + optics.glow_width**2
+    return LightSpot(
+        u=g.cx + g.fx * y / x,
+        v=g.cy + g.fy * z / x,
+        direct=direct,
+        sigma_u=math.sqrt(lens2 + g.fx * g.fx * ang2),
+        sigma_v=math.sqrt(lens2 + g.fy * g.fy * ang2),
+        glow=glow,
+        glow_sigma_u=math.sqrt(lens2 + g.fx * g.fx * glow2),
+        glow_sigma_v=math.sqrt(lens2 + g.fy * g.fy * glow2),
+    )
+
+
+def _pixel_fractions(first: int, count: int, centre: float, sigma: float) -> np.ndarray:
+    """Share of a unit 1-D Gaussian falling in pixels first .. first+count−1 (pixel i spans
+    [i − ½, i + ½])."""
+    edges = (np.arange(first, first + count + 1, dtype=float) - 0.5 - centre) / sigma
+    return np.diff(ndtr(edges))
+
+
+def _reach(total: float, sigma_u: float, sigma_v: float, eps_e: float) -> tuple[float, float]:
+    """Half-widths (px) beyond which a Gaussian of ``total`` electrons adds < eps_e a pixel."""
+    peak = total / (2.0 * math.pi * sigma_u * sigma_v)
+    if peak <= eps_e:
+        return 0.0, 0.0
+    k = math.sqrt(2.0 * math.log(peak / eps_e))
+    return k * sigma_u + 1.0, k * sigma_v + 1.0
+
+
+def _add_spot(signal: np.ndarray, row0: int, col0: int, spot: LightSpot) -> None:
+    """Add the direct spot and the aureole to ``signal`` (electrons), whose pixel [0, 0] is
+    image pixel (row0, col0)."""
+    rows, cols = signal.shape
+    for total, su, sv in (
+        (spot.direct, spot.sigma_u, spot.sigma_v),
+        (spot.glow, spot.glow_sigma_u, spot.glow_sigma_v),
+    ):
+        if total > 0.0:
+            gx = _pixel_fractions(col0, cols, spot.u, su)
+            gy = _pixel_fractions(row0, rows, spot.v, sv)
+            signal += total * np.outer(gy, gx)
+
+
+class Snow(NamedTuple):
+    """Marine-snow specks of one frame, as flat pixel lists."""
+
+    rows: np.ndarray
+    cols: np.ndarray
+    electrons: np.ndarray
+
+
+def _marine_snow(settings: CameraSettings, bg_e: float, rng: np.random.Generator) -> Snow:
+    """Draw the frame's specks: count, place, size, brightness; integrate each over pixels."""
+    n = int(rng.poisson(settings.snow_per_frame))
+    w, h = settings.width, settings.height
+    x = rng.uniform(-0.5, w - 0.5, n)
+    y = rng.uniform(-0.5, h - 0.5, n)
+    sigma = rng.uniform(settings.snow_sigma_min, settings.snow_sigma_max, n)
+    contrast = rng.uniform(settings.snow_contrast_min, settings.snow_contrast_max, n)
+    total = contrast * bg_e * 2.0 * math.pi * sigma * sigma
+    reach = math.ceil(3.0 * settings.snow_sigma_max)
+    k = np.arange(-reach, reach + 1)
+    cols = np.rint(x)[:, None] + k[None, :]  # (n, m)
+    rows = np.rint(y)[:, None] + k[None, :]
+    fx = ndtr((cols + 0.5 - x[:, None]) / sigma[:, None]) - ndtr(
+        (cols - 0.5 - x[:, None]) / sigma[:, None]
+    )
+    fy = ndtr((rows + 0.5 - y[:, None]) / sigma[:, None]) - ndtr(
+        (rows - 0.5 - y[:, None]) / sigma[:, None]
+    )
+    e = total[:, None, None] * fy[:, :, None] * fx[:, None, :]
+    rr = np.broadcast_to(rows[:, :, None], e.shape).ravel().astype(np.intp)
+    cc = np.broadcast_to(cols[:, None, :], e.shape).ravel().astype(np.intp)
+    e = e.ravel()
+    keep = (rr >= 0) & (rr < h) & (cc >= 0) & (cc < w) & (e > 0.0)
+    return Snow(rr[keep], cc[keep], e[keep])
+
+
+def _to_dn(signal: np.ndarray, settings: CameraSettings, z: np.ndarray | None) -> np.ndarray:
+    """Electrons → 8-bit output: full well, shot + read noise (standard normals z, or none),
+    gain, dark level, rounding, clipping."""
+    s = np.minimum(signal, settings.full_well)
+    if z is not None:
+        s = s + np.sqrt(s + settings.read_noise**2) * z
+    dn = settings.dark_level + settings.gain * s
+    return np.rint(np.clip(dn, 0.0, 255.0)).astype(np.uint8)
+
+
+def background_lut(mean_dn: float, sigma_dn: float) -> np.ndarray:
+    """(2¹⁶,) uint8: DN of a pixel whose 16-bit uniform draw is the index, for a pixel of
+    N(mean_dn, sigma_dn²) rounded and clipped to 0–255 (inverse-CDF sampling)."""
+    n = 1 << _LUT_BITS
+    if sigma_dn <= 0.0:
+        return np.full(n, int(np.rint(np.clip(mean_dn, 0.0, 255.0))), dtype=np.uint8)
+    upper_edges = (np.arange(255, dtype=float) + 0.5 - mean_dn) / sigma_dn
+    cdf = np.rint(ndtr(upper_edges) * n).astype(np.int64)
+    counts = np.diff(np.concatenate(([0], cdf, [n])))
+    return np.repeat(np.arange(256, dtype=np.uint8), counts)
+
+
+def _background(
+    bg_e: float, settings: CameraSettings, rng: np.random.Generator | None
+) -> np.ndarray:
+    """The uniform background, noisy or not, by inverse-CDF lookup of a 16-bit uniform per
+    pixel. The uniform's high byte alone settles the DN except in the few cells of 2⁸ values
+    that hold a step of the CDF; only those pixels draw their low byte. The result has the
+    distribution of a full 16-bit lookup, at a fraction of the random bytes."""
+    h, w = settings.height, settings.width
+    s = min(bg_e, settings.full_well)
+    mean_dn = settings.dark_level + settings.gain * s
+    if rng is None:
+        return np.full((h, w), int(np.rint(np.clip(mean_dn, 0.0, 255.0))), dtype=np.uint8)
+    sigma_dn = settings.gain * math.sqrt(s + settings.read_noise**2)
+    cells = background_lut(mean_dn, sigma_dn).reshape(256, 256)  # [high byte, low byte]
+    first = np.ascontiguousarray(cells[:, 0])
+    mixed = (cells[:, 0] != cells[:, -1]).astype(np.uint8)
+    high = np.frombuffer(rng.bytes(h * w), dtype=np.uint8).reshape(h, w)
+    image = cv2.LUT(high, first)
+    if mixed.any():
+        where = np.flatnonzero(cv2.LUT(high, mixed).view(bool))  # 0/1 bytes as bools: fast
+        low = np.frombuffer(rng.bytes(where.size), dtype=np.uint8)
+        image.ravel()[where] = cells[high.ravel()[where], low]
+    return image
+
+
+def render(
+    camera_pos_ned: np.ndarray,
+    R_body_to_ned: np.ndarray,
+    light_pos_ned: np.ndarray,
+    light_axis_ned: np.ndarray,
+    depth: float,
+    settings: CameraSettings,
+    optics: OpticsParams,
+    rng: np.random.Generator,
+    *,
+    noise: bool = True,
+    region_of_interest: bool = True,
+) -> np.ndarray:
+    """One frame (H, W) uint8 of the green channel, seen from the camera's pose.
+
+    ``camera_pos_ned`` is the lens (see :func:`uuvtwin.core.sensors.optics.mounted_position`
+    with ``settings.mount_offset``), ``R_body_to_ned`` the vehicle's attitude (the mount
+    rotation is applied here), ``light_axis_ned`` the direction the light shines (out of the
+    dock), ``depth`` (m) the camera's depth below the surface for the daylight.
+    ``noise=False`` gives the expected image (no shot, read noise or snow). The generator is
+    drawn in a fixed order, so a seed reproduces a frame.
+    """
+    geom = camera_geometry(settings)
+    h, w = settings.height, settings.width
+    bg_e = background_electrons(depth, settings, optics)
+    spot = light_spot(
+        camera_pos_ned, R_body_to_ned, light_pos_ned, light_axis_ned, settings, optics, geom
+    )
+    if not region_of_interest:
+        return _render_full(bg_e, spot, settings, rng if noise else None)
+
+    image = _background(bg_e, settings, rng if noise else None)
+    snow = _marine_snow(settings, bg_e, rng) if noise else None
+
+    # the region of interest: where the light adds at least ROI_EPSILON DN
+    r0 = r1 = c0 = c1 = 0
+    if spot is not None:
+        eps_e = ROI_EPSILON / settings.gain
+        du, dv = _reach(spot.direct, spot.sigma_u, spot.sigma_v, eps_e)
+        gu, gv = _reach(spot.glow, spot.glow_sigma_u, spot.glow_sigma_v, eps_e)
+        du, dv = max(du, gu), max(dv, gv)
+        c0 = max(math.floor(spot.u - du), 0)
+        c1 = min(math.ceil(spot.u + du) + 1, w)
+        r0 = max(math.floor(spot.v - dv), 0)
+        r1 = min(math.ceil(spot.v + dv) + 1, h)
+    if spot is not None and r1 > r0 and c1 > c0:
+        signal = np.full((r1 - r0, c1 - c0), bg_e)
+        _add_spot(signal, r0, c0, spot)
+        if snow is not None:
+            inside = (snow.rows >= r0) & (snow.rows < r1) & (snow.cols >= c0) & (snow.cols < c1)
+            np.add.at(
+                signal, (snow.rows[inside] - r0, snow.cols[inside] - c0), snow.electrons[inside]
+            )
+            snow = Snow(snow.rows[~inside], snow.cols[~inside], snow.electrons[~inside])
+        z = rng.standard_normal(signal.shape) if noise else None
+        image[r0:r1, c0:c1] = _to_dn(signal, settings, z)
+    if snow is not None and snow.rows.size:
+        flat = snow.rows * w + snow.cols
+        pixels, where = np.unique(flat, return_inverse=True)
+        e = bg_e + np.bincount(where, weights=snow.electrons)
+        image.ravel()[pixels] = _to_dn(e, settings, rng.standard_normal(pixels.size))
+    return image
+
+
+def _render_full(
+    bg_e: float,
+    spot: LightSpot | None,
+    settings: CameraSettings,
+    rng: np.random.Generator | None,
+) -> np.ndarray:
+    """Every pixel the straightforward way: signal, then a normal per pixel."""
+    signal = np.full((settings.height, settings.width), bg_e)
+    if spot is not None:
+        _add_spot(signal, 0, 0, spot)
+    if rng is None:
+        return _to_dn(signal, settings, None)
+    snow = _marine_snow(settings, bg_e, rng)
+    np.add.at(signal, (snow.rows, snow.cols), snow.electrons)
+    return _to_dn(signal, settings, rng.standard_normal(signal.shape))

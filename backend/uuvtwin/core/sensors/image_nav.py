@@ -1,0 +1,174 @@
+"""Image navigation: the dock light's bearing from one camera frame (paper Sec. 3.4.3).
+
+The paper's pipeline, with OpenCV:
+
+1. a light Gaussian smoothing (``smoothing_sigma``, in floating point; the paper binarises
+   the raw image, but pixel noise breaks a faint light into fragments that the area filter
+   then discards, and the smoothing, about as wide as a distant light's blur, favours the
+   light over the sub-pixel marine snow);
+2. Otsu's threshold (eqs. 38–39, ``cv2.threshold`` with ``THRESH_OTSU``) on the smoothed
+   image, never below the noise floor (below);
+3. removal of connected bright areas smaller than ``min_area`` (marine snow, noise): the
+   bright areas are the connected pixels above the noise floor, and the light is the largest
+   (hysteresis: an area is judged by its whole extent above the noise, because at Otsu's level
+   a bright compact light at 30 m is a core no bigger than two touching specks);
+4. the centroid (eq. 40, every pixel weighted 1) of the light's pixels above Otsu's
+   threshold, its bright core, which neither snow touching its faint rim nor the frame's
+   edge cutting its glow can pull aside;
+5. the bearings (eqs. 42–43 corrected: each axis with its own *half* field of view)
+
+       α_h = atan((u − c_x)/(W/2) · tan(hfov/2)) = atan((u − c_x)/f_x),
+       α_v = atan((v − c_y)/(H/2) · tan(vfov/2)) = atan((v − c_y)/f_y).
+
+The printed eqs. 42–43 use one "viewing angle" for both axes; with the full angle the bearing
+at the image edge would be atan(tan(hfov)) = hfov instead of hfov/2, and a single angle is
+wrong for the vertical axis of a 4:3 image. Both bearings are in the camera frame: positive
+to the right (α_h, toward camera/body y) and down (α_v, toward z); they are the angles of the
+image coordinates, tan α_h = y/x and tan α_v = z/x, not azimuth and elevation.
+
+**The noise floor: when Otsu splits noise.** Otsu always returns a threshold. With only a
+faint light, or none, the largest between-class variance splits the background noise itself
+and a good part of the frame comes out "bright" (tested). The floor is the background plus
+``noise_k`` σ of the smoothed background noise; both are measured in each frame from the dark
+side of its histogram (:func:`background_statistics`), which neither the light nor the snow
+reaches, σ scaled by the smoothing kernel's noise gain. A light whose smoothed peak does not
+clear the floor over ``min_area`` pixels is not detected: that, and nothing else, sets the
+camera's range.
+
+Pixel coordinates are OpenCV's: pixel (u, v) = (column, row), its centre at the integers,
+so the image centre is ((W − 1)/2, (H − 1)/2).
+"""
+
+import math
+
+import cv2
+import numpy as np
+from scipy.special import ndtri
+
+from uuvtwin.core.sensors.camera import CameraSettings, camera_geometry, vertical_fov
+
+FIELDS: tuple[str, ...] = (
+    "t",
+    "valid",
+    "u",
+    "v",
+    "bearing_h",
+    "bearing_v",
+    "area",
+    "peak",
+    "threshold",
+    "background",
+    "noise",
+)
+"""Image navigation message: t (s), valid (1/0), u, v (px, centroid; 0 when invalid),
+bearing_h, bearing_v (rad, camera frame, right/down positive; 0 when invalid), area (px of the
+light's area above the noise floor; 0 when invalid), peak (DN, brightest smoothed pixel of
+that area; 0 when invalid), threshold (DN, Otsu's or the floor, whichever is higher),
+background (DN, mean level of the background), noise (DN, σ of the smoothed background; the
+floor is background + noise_k · noise)."""
+T, VALID, U, V, BEARING_H, BEARING_V, AREA, PEAK, THRESHOLD, BACKGROUND, NOISE = range(len(FIELDS))
+
+_FIT_RANGE = (1e-3, 0.9)
+"""Cumulative shares of the histogram fitted: the dark side and the middle, which neither the
+light nor the snow reaches (both only add pixels above the background)."""
+UNRESOLVED_SIGMA = 0.25
+"""DN; when the noise is too small for two histogram edges inside the fit range, it is at
+most about this, and the floor uses it."""
+
+
+def background_statistics(image: np.ndarray) -> tuple[float, float]:
+    """(mean DN, σ DN) of the background noise of an 8-bit image, before its rounding.
+
+    A pixel rounds to k when its value lies in [k − ½, k + ½), so the cumulative histogram at
+    the edge k + ½ is Φ((k + ½ − μ)/σ) of the noise itself, exactly: the probit of the
+    cumulative histogram is a straight line in the edge, of slope 1/σ. The interpolated
+    median and quantiles would instead be biased by the rounding when σ is near 1 DN.
+    """
+    sample = np.ascontiguousarray(image[::2, ::2])  # a quarter of the pixels is plenty
+    counts = cv2.calcHist([sample], [0], None, [256], [0, 256]).ravel()
+    cdf = np.cumsum(counts[:-1]) / sample.size
+    edges = np.arange(255) + 0.5
+    fit = (cdf > _FIT_RANGE[0]) & (cdf < _FIT_RANGE[1])
+    if np.count_nonzero(fit) >= 2:
+        slope, intercept = np.polyfit(edges[fit], ndtri(cdf[fit]), 1)
+        if slope > 0.0:
+            return float(-intercept / slope), float(1.0 / slope)
+    # the noise fits in a bin or two: the level is the median bin's, the σ a small bound
+    k = int(np.searchsorted(cdf, 0.5))
+    below = cdf[k - 1] if k > 0 else 0.0
+    above = cdf[k] if k < cdf.size else 1.0
+    # the edges either side hold the median: place it where the Gaussian would
+    mean = k - 0.5 + (0.5 - below) / max(above - below, 1e-12)
+    return float(mean), UNRESOLVED_SIGMA
+
+
+def _kernel(sigma: float) -> np.ndarray:
+    size = 2 * math.ceil(3.0 * sigma) + 1
+    return cv2.getGaussianKernel(size, sigma).ravel()
+
+
+def image_navigation(image: np.ndarray, settings: CameraSettings, t: float = 0.0) -> np.ndarray:
+    """The light's centroid and bearings in one frame (H, W) uint8, as a FIELDS array."""
+    if image.dtype != np.uint8 or image.shape != (settings.height, settings.width):
+        raise ValueError(
+            f"image must be uint8 of shape ({settings.height}, {settings.width}), "
+            f"got {image.dtype} {image.shape}"
+        )
+    nav = settings.navigation
+    geom = camera_geometry(settings)
+    out = np.zeros(len(FIELDS))
+    out[T] = t
+
+    background, sigma_raw = background_statistics(image)
+    if nav.smoothing_sigma > 0.0:
+        w = _kernel(nav.smoothing_sigma)
+        smooth = cv2.sepFilter2D(
+            image.astype(np.float32), cv2.CV_32F, w, w, borderType=cv2.BORDER_REPLICATE
+        )  # converting first is faster than letting the filter convert
+        smooth8 = cv2.convertScaleAbs(smooth)
+        gain = float(np.sum(w * w))  # σ of white noise after the 2-D kernel, per σ before
+    else:
+        smooth = image
+        smooth8 = image
+        gain = 1.0
+    noise = gain * math.sqrt(sigma_raw**2 + 1.0 / 12.0)  # the raw rounding is noise too
+    floor = background + nav.noise_k * noise
+    otsu, _ = cv2.threshold(smooth8, 0, 255, cv2.THRESH_BINARY | cv2.THRESH_OTSU)
+    threshold = max(float(otsu), floor)
+    out[THRESHOLD] = threshold
+    out[BACKGROUND] = background
+    out[NOISE] = noise
+
+    # areas are judged by their whole extent above the noise (hysteresis): at Otsu's level a
+    # bright compact light at 30 m is a core no bigger than two touching specks
+    above_noise = smooth > floor
+    n, labels = cv2.connectedComponents(above_noise.view(np.uint8), connectivity=8)
+    if n < 2:
+        return out
+    # the bright pixels are few: their areas from their labels, not from a full-frame pass
+    # (connectedComponentsWithStats costs several times as much)
+    bright = np.flatnonzero(above_noise)
+    bright_labels = labels.ravel()[bright]
+    areas = np.bincount(bright_labels, minlength=n)
+    best = int(np.argmax(areas[1:])) + 1
+    area = int(areas[best])
+    if area < nav.min_area:
+        return out
+    pixels = bright[bright_labels == best]
+    values = smooth.ravel()[pixels]
+    core = pixels[values > threshold]
+    if core.size == 0:  # Otsu split off something brighter elsewhere: the whole area
+        core = pixels
+    rows, cols = np.divmod(core, image.shape[1])
+    u = float(cols.mean())  # eq. 40: every pixel of the binarised light weighs 1
+    v = float(rows.mean())
+    out[VALID] = 1.0
+    out[U] = u
+    out[V] = v
+    out[BEARING_H] = math.atan((u - geom.cx) / (0.5 * geom.width) * math.tan(0.5 * settings.hfov))
+    out[BEARING_V] = math.atan(
+        (v - geom.cy) / (0.5 * geom.height) * math.tan(0.5 * vertical_fov(settings))
+    )
+    out[AREA] = area
+    out[PEAK] = float(values.max())
+    return out

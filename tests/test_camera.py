@@ -1,0 +1,359 @@
+"""The CCD camera: a synthetic image whose light fades by physics, and the paper's pipeline."""
+
+import math
+
+import cv2
+import numpy as np
+import pytest
+from pydantic import ValidationError
+from scipy.stats import norm
+
+from uuvtwin.core.sensors.camera import (
+    CameraSettings,
+    ImageNavSettings,
+    background_electrons,
+    camera_geometry,
+    light_spot,
+    render,
+    vertical_fov,
+)
+from uuvtwin.core.sensors.image_nav import (
+    AREA,
+    BACKGROUND,
+    BEARING_H,
+    BEARING_V,
+    FIELDS,
+    NOISE,
+    THRESHOLD,
+    VALID,
+    U,
+    V,
+    background_statistics,
+    image_navigation,
+)
+from uuvtwin.core.sensors.optics import (
+    DockLight,
+    OpticsParams,
+    WaterOptics,
+    ambient_radiance,
+    compile_optics,
+)
+from uuvtwin.core.vehicle.dynamics import rotation
+
+DEPTH = 25.0  # the paper's dock depth (Sec. 4.2)
+LIGHT = np.array([0.0, 0.0, DEPTH])
+AXIS_WEST = np.array([-1.0, 0.0, 0.0])  # the light shines west, out of the dock
+R_NORTH = np.eye(3)  # vehicle level, heading north, toward the light
+CAM = CameraSettings()
+OPTICS = compile_optics(WaterOptics(), DockLight())
+
+
+def _on_axis(range_m: float) -> np.ndarray:
+    return np.array([-range_m, 0.0, DEPTH])
+
+
+def _detections(range_m: float, seeds: range, optics: OpticsParams = OPTICS) -> float:
+    hits = 0
+    for seed in seeds:
+        image = render(
+            _on_axis(range_m),
+            R_NORTH,
+            LIGHT,
+            AXIS_WEST,
+            DEPTH,
+            CAM,
+            optics,
+            np.random.default_rng(seed),
+        )
+        hits += int(image_navigation(image, CAM)[VALID])
+    return hits / len(seeds)
+
+
+def test_fields_layout() -> None:
+    assert FIELDS[:2] == ("t", "valid")
+    assert len(set(FIELDS)) == len(FIELDS)
+    assert (FIELDS[U], FIELDS[BEARING_H], FIELDS[THRESHOLD]) == ("u", "bearing_h", "threshold")
+
+
+def test_settings_defaults_and_validation() -> None:
+    g = camera_geometry(CAM)
+    assert (CAM.width, CAM.height) == (640, 480)
+    assert g.fx == pytest.approx(320.0 / math.tan(math.radians(30.0)))  # 554.26 px
+    assert g.fy == pytest.approx(g.fx)  # square pixels
+    assert math.degrees(vertical_fov(CAM)) == pytest.approx(46.826, abs=1e-3)
+    assert (g.cx, g.cy) == (319.5, 239.5)
+    with pytest.raises(ValidationError, match="snow_sigma_min"):
+        CameraSettings(snow_sigma_min=0.9, snow_sigma_max=0.5)
+    with pytest.raises(ValidationError, match="Extra inputs"):
+        CameraSettings.model_validate({"colour": True})
+    with pytest.raises(ValidationError, match="diffuse_attenuation"):
+        WaterOptics(attenuation=0.1, diffuse_attenuation=0.2)
+    s = CameraSettings(hfov=1.0, navigation=ImageNavSettings(min_area=7))
+    assert CameraSettings.model_validate_json(s.model_dump_json()) == s
+
+
+def test_projection_matches_opencv_pinhole() -> None:
+    """The light's spot centre is where cv2.projectPoints puts the lamp."""
+    settings = CameraSettings(mount_rotation=(0.02, -0.05, 0.03))
+    g = camera_geometry(settings)
+    R_body = rotation(0.1, -0.2, 2.5)
+    cam = np.array([10.0, -4.0, 20.0])
+    R_cam = R_body @ g.R_cam_to_body
+    K = np.array([[g.fx, 0.0, g.cx], [0.0, g.fy, g.cy], [0.0, 0.0, 1.0]])
+    # OpenCV's camera frame: x right, y down, z forward = our (y, z, x)
+    to_cv = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        d_cam = np.array([1.0, *rng.uniform(-0.5, 0.5, 2)]) * rng.uniform(5.0, 60.0)
+        light = cam + R_cam @ d_cam
+        spot = light_spot(cam, R_body, light, cam - light, settings, OPTICS)
+        assert spot is not None
+        Rcv = to_cv @ R_cam.T
+        rvec, _ = cv2.Rodrigues(Rcv)
+        tvec = -Rcv @ cam
+        (uv,), _ = cv2.projectPoints(light.reshape(1, 1, 3), rvec, tvec, K, None)
+        assert (spot.u, spot.v) == pytest.approx(tuple(uv.ravel()), abs=1e-6)
+
+
+def test_bearings_within_half_a_degree_at_40_m() -> None:
+    """Eqs. 42-43 corrected: the centroid's bearings against the true camera-frame angles."""
+    settings = CameraSettings(mount_rotation=(0.0, 0.03, -0.02))
+    g = camera_geometry(settings)
+    R_body = rotation(0.05, -0.1, 0.8)
+    R_cam = R_body @ g.R_cam_to_body
+    cam = np.array([100.0, 200.0, 24.0])
+    worst = 0.0
+    for h_deg, v_deg in [(0, 0), (15, 5), (-20, -10), (25, 18), (-27, 20), (8, -21)]:
+        d = np.array([1.0, math.tan(math.radians(h_deg)), math.tan(math.radians(v_deg))])
+        light = cam + R_cam @ (40.0 * d / np.linalg.norm(d))
+        for seed in range(4):
+            image = render(
+                cam,
+                R_body,
+                light,
+                cam - light,
+                DEPTH,
+                settings,
+                OPTICS,
+                np.random.default_rng(seed),
+            )
+            m = image_navigation(image, settings, t=1.5)
+            assert m[VALID] == 1.0 and m[0] == 1.5
+            err = max(
+                abs(math.degrees(m[BEARING_H]) - h_deg), abs(math.degrees(m[BEARING_V]) - v_deg)
+            )
+            worst = max(worst, err)
+    assert worst < 0.5
+    print(f"worst bearing error at 40 m: {worst:.3f} deg")
+
+
+def test_bearing_formula_uses_the_half_field_of_view() -> None:
+    """A bright square centred near the right edge reads nearly hfov/2; the printed eq. 42
+    with the full viewing angle would read nearly hfov."""
+    image = np.full((480, 640), 30, np.uint8)
+    image[95:106, 628:639] = 250  # centre (u, v) = (633, 100)
+    m = image_navigation(image, CAM)
+    assert m[VALID] == 1.0
+    assert (m[U], m[V]) == pytest.approx((633.0, 100.0), abs=1e-9)
+    expected = math.atan((633.0 - 319.5) / 320.0 * math.tan(math.radians(30.0)))
+    assert m[BEARING_H] == pytest.approx(expected, abs=1e-12)
+    assert m[BEARING_H] == pytest.approx(math.atan((633.0 - 319.5) / camera_geometry(CAM).fx))
+    assert math.degrees(m[BEARING_H]) == pytest.approx(29.5, abs=0.1)  # printed: 59.3°
+    assert m[BEARING_V] == pytest.approx(math.atan((100 - 239.5) / camera_geometry(CAM).fy))
+
+
+def test_detection_follows_the_physics_of_range_and_turbidity() -> None:
+    """Default water: seen out to 45 m, never from 60 m, because the spot sinks into the
+    noise; murkier water (larger c) pulls the limit in, clearer water pushes it out."""
+    seeds = range(12)
+    probability = {r: _detections(r, seeds) for r in (20, 30, 40, 45, 60, 70)}
+    assert all(probability[r] == 1.0 for r in (20, 30, 40, 45)), probability
+    assert probability[60] == 0.0 and probability[70] == 0.0, probability
+
+    murky = compile_optics(WaterOptics(attenuation=0.2), DockLight())
+    clear = compile_optics(WaterOptics(attenuation=0.1), DockLight())
+    assert _detections(45, seeds, murky) == 0.0
+    assert _detections(40, seeds, murky) == 1.0
+    assert _detections(60, seeds, clear) == 1.0
+    # a weaker lamp in the same water: the same physics, a shorter range
+    dim = compile_optics(WaterOptics(), DockLight(intensity=5.0))
+    assert _detections(45, seeds, dim) == 0.0
+
+
+def test_marine_snow_alone_is_never_the_light() -> None:
+    """200 frames of snow and noise, the light behind the camera: never valid. Without the
+    area filter the same frames 'detect' the specks, so the filter is what rejects them."""
+    behind = np.array([-50.0, 0.0, DEPTH])  # the camera at the origin looks north, away
+    no_filter = CAM.model_copy(update={"navigation": ImageNavSettings(min_area=1)})
+    detected = 0
+    specks = 0
+    for seed in range(200):
+        image = render(
+            np.array([0.0, 0.0, DEPTH]),
+            R_NORTH,
+            behind,
+            AXIS_WEST,
+            DEPTH,
+            CAM,
+            OPTICS,
+            np.random.default_rng(seed),
+        )
+        detected += int(image_navigation(image, CAM)[VALID])
+        specks += int(image_navigation(image, no_filter)[VALID])
+    assert detected == 0
+    assert specks >= 190
+
+
+def test_no_light_in_view_is_invalid() -> None:
+    rng = np.random.default_rng(1)
+    # behind the camera, 20 m: bright, but not in the picture
+    behind = render(
+        _on_axis(20.0), rotation(0.0, 0.0, math.pi), LIGHT, AXIS_WEST, DEPTH, CAM, OPTICS, rng
+    )
+    assert (
+        light_spot(_on_axis(20.0), rotation(0.0, 0.0, math.pi), LIGHT, AXIS_WEST, CAM, OPTICS)
+        is None
+    )
+    assert image_navigation(behind, CAM)[VALID] == 0.0
+    # 30 m away but 45° off the light's axis (its cone is 30°), looking straight at it
+    off = LIGHT + 30.0 * np.array([-math.cos(math.pi / 4), math.sin(math.pi / 4), 0.0])
+    facing = rotation(0.0, 0.0, -math.pi / 4)
+    assert light_spot(off, facing, LIGHT, AXIS_WEST, CAM, OPTICS) is None
+    assert (
+        image_navigation(render(off, facing, LIGHT, AXIS_WEST, DEPTH, CAM, OPTICS, rng), CAM)[VALID]
+        == 0.0
+    )
+    # the same place with a 60° cone: seen, on the image centre
+    wide = compile_optics(WaterOptics(), DockLight(half_angle=math.radians(60.0)))
+    m = image_navigation(render(off, facing, LIGHT, AXIS_WEST, DEPTH, CAM, wide, rng), CAM)
+    assert m[VALID] == 1.0
+    assert abs(m[BEARING_H]) < 1e-3 and abs(m[BEARING_V]) < 1e-3
+
+
+def test_ambient_darkens_with_depth() -> None:
+    """Daylight decays as e^(-K_d z) and the picture with it, to the closed-form level."""
+    water = WaterOptics()
+    depths = [0.0, 10.0, 25.0, 50.0, 100.0]
+    radiance = [ambient_radiance(z, OPTICS) for z in depths]
+    for z, value in zip(depths, radiance, strict=True):
+        assert value == pytest.approx(
+            water.backscatter_ratio
+            * water.surface_irradiance
+            * math.exp(-water.diffuse_attenuation * z)
+        )
+    assert np.all(np.diff(radiance) < 0.0)
+    means = []
+    for z in depths:
+        image = render(
+            np.zeros(3),
+            R_NORTH,
+            np.array([100.0, 0, 0]),
+            np.array([1.0, 0, 0]),
+            z,
+            CAM,
+            OPTICS,
+            np.random.default_rng(2),
+        )
+        level = min(
+            CAM.dark_level + CAM.gain * min(background_electrons(z, CAM, OPTICS), CAM.full_well),
+            255.0,
+        )
+        assert float(np.median(image)) == pytest.approx(level, abs=1.0)
+        means.append(float(image.mean()))
+    assert np.all(np.diff(means) < 0.0)
+
+
+def test_background_noise_is_shot_plus_read() -> None:
+    """The background's DN follow N(dark + g·S, g²(S + σ_read²)) rounded: its histogram
+    matches that distribution, and the pipeline's noise estimate recovers σ."""
+    settings = CAM.model_copy(update={"snow_per_frame": 0.0})
+    image = render(
+        np.zeros(3),
+        R_NORTH,
+        np.array([-100.0, 0, 0]),
+        AXIS_WEST,
+        DEPTH,
+        settings,
+        OPTICS,
+        np.random.default_rng(4),
+    )
+    bg = background_electrons(DEPTH, settings, OPTICS)
+    mean = settings.dark_level + settings.gain * bg
+    sigma = settings.gain * math.sqrt(bg + settings.read_noise**2)
+    k = np.arange(256)
+    p = norm.cdf((k + 0.5 - mean) / sigma) - norm.cdf((k - 0.5 - mean) / sigma)
+    observed = np.bincount(image.ravel(), minlength=256)
+    used = p * image.size > 5
+    chi2 = float(np.sum((observed[used] - p[used] * image.size) ** 2 / (p[used] * image.size)))
+    assert chi2 < 30.0  # a handful of bins: far below any mismatch
+    assert observed[~used].sum() < 20
+    estimated_mean, estimated_sigma = background_statistics(image)
+    assert estimated_mean == pytest.approx(mean, abs=0.02)
+    assert estimated_sigma == pytest.approx(sigma, rel=0.03)
+
+
+@pytest.mark.parametrize(
+    ("position", "attitude"),
+    [
+        (_on_axis(5.0), (0.0, 0.0, 0.0)),  # close: saturated core and a wide glow
+        (_on_axis(40.0), (0.0, 0.0, 0.0)),
+        (_on_axis(15.0), (0.1, 0.0, math.radians(29.0))),  # the light at the frame's edge
+    ],
+)
+def test_region_of_interest_renders_the_full_frame_image(
+    position: np.ndarray, attitude: tuple[float, float, float]
+) -> None:
+    R = rotation(*attitude)
+    rng = np.random.default_rng(0)
+    roi = render(position, R, LIGHT, AXIS_WEST, DEPTH, CAM, OPTICS, rng, noise=False)
+    full = render(
+        position,
+        R,
+        LIGHT,
+        AXIS_WEST,
+        DEPTH,
+        CAM,
+        OPTICS,
+        rng,
+        noise=False,
+        region_of_interest=False,
+    )
+    assert np.abs(roi.astype(int) - full.astype(int)).max() <= 1
+    assert full.max() > full.min() + 5  # the light is in both
+
+
+def test_otsu_alone_splits_pure_noise() -> None:
+    """Why the threshold has a noise floor: on a frame of noise Otsu cuts the noise itself."""
+    settings = CAM.model_copy(update={"snow_per_frame": 0.0})
+    image = render(
+        np.zeros(3),
+        R_NORTH,
+        np.array([-100.0, 0, 0]),
+        AXIS_WEST,
+        DEPTH,
+        settings,
+        OPTICS,
+        np.random.default_rng(5),
+    )
+    otsu, binary = cv2.threshold(image, 0, 255, cv2.THRESH_BINARY | cv2.THRESH_OTSU)
+    assert np.count_nonzero(binary) > 0.1 * image.size  # a tenth of the frame "bright"
+    m = image_navigation(image, settings)
+    assert m[VALID] == 0.0
+    assert m[THRESHOLD] > otsu
+    assert m[THRESHOLD] == pytest.approx(m[BACKGROUND] + settings.navigation.noise_k * m[NOISE])
+
+
+def test_a_seed_reproduces_the_frame() -> None:
+    a = render(
+        _on_axis(30.0), R_NORTH, LIGHT, AXIS_WEST, DEPTH, CAM, OPTICS, np.random.default_rng(9)
+    )
+    b = render(
+        _on_axis(30.0), R_NORTH, LIGHT, AXIS_WEST, DEPTH, CAM, OPTICS, np.random.default_rng(9)
+    )
+    c = render(
+        _on_axis(30.0), R_NORTH, LIGHT, AXIS_WEST, DEPTH, CAM, OPTICS, np.random.default_rng(10)
+    )
+    assert a.dtype == np.uint8 and a.shape == (480, 640)
+    assert np.array_equal(a, b)
+    assert not np.array_equal(a, c)
+    assert image_navigation(a, CAM)[AREA] > CAM.navigation.min_area
