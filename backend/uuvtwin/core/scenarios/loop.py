@@ -61,6 +61,50 @@ def water(
 
 
 @jit
+def steer(
+    ap: Autopilot,
+    path: Path,
+    law: MissionLaw,
+    g: np.ndarray,
+    pid: np.ndarray,
+    k: int,
+    dt: float,
+    eta: np.ndarray,
+    v_ned: tuple[float, float, float],
+    u_cmd: np.ndarray,
+) -> float:
+    """Guidance and autopilot at step k for a vehicle at pose eta (6,) moving at v_ned over
+    ground: u_cmd = [n, delta_s, delta_r]. Returns the target point's arc length (NaN
+    before it starts). The caller chooses what eta is: the truth, or the navigation's
+    estimate; nothing else about the vehicle is looked at."""
+    t = k * dt
+    p = eta[0:3]
+    s = project(path, p, g[G_S])
+    g[G_S] = s
+    s_target = target_distance(law, g, t, s)
+    e_distance = 0.0 if math.isnan(s_target) else s_target - s
+    aim = carrot(path, s, ap.lookahead)
+    vn, ve, vd = v_ned
+    horizontal = math.hypot(vn, ve)
+    if math.hypot(horizontal, vd) > ap.min_course_speed:
+        # Crab angle (course - heading) and angle of attack (pitch - flight path), low
+        # passed: steering heading + crab to the line of sight makes the course follow it
+        # with the heading's clean rate for damping.
+        blend = dt / (ap.drift_time_constant + dt)
+        crab = ssa(math.atan2(ve, vn) - eta[5])
+        attack = ssa(eta[4] - math.atan2(-vd, horizontal))
+        g[G_CRAB] += blend * ssa(crab - g[G_CRAB])
+        g[G_ATTACK] += blend * ssa(attack - g[G_ATTACK])
+        g[G_CRAB] = min(max(g[G_CRAB], -ap.max_crab), ap.max_crab)
+        g[G_ATTACK] = min(max(g[G_ATTACK], -ap.max_attack), ap.max_attack)
+    dn, de, dd = aim[0] - p[0], aim[1] - p[1], max(aim[2], ap.min_depth) - p[2]
+    e_heading = ssa(eta[5] + g[G_CRAB] - math.atan2(de, dn))
+    e_pitch = ssa(eta[4] - g[G_ATTACK] - math.atan2(-dd, math.hypot(dn, de)))
+    autopilot_step(ap, pid, e_distance, e_pitch, e_heading, law.speed, dt, k, u_cmd)
+    return s_target
+
+
+@jit
 def fly(
     m: VehicleModel,
     ocean: Sea,
@@ -86,34 +130,14 @@ def fly(
     work = np.zeros((5, STATE_SIZE))  # RK4 scratch
     for k in range(k_begin, k_end):
         t = k * dt
-        p = x[0:3]
-        s = project(path, p, g[G_S])
-        g[G_S] = s
-        s_target = target_distance(law, g, t, s)
-        moving = not math.isnan(s_target)
-        e_distance = s_target - s if moving else 0.0
-        aim = carrot(path, s, ap.lookahead)
-
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rotation_rows(x[3], x[4], x[5])
-        vn = r00 * x[6] + r01 * x[7] + r02 * x[8]
-        ve = r10 * x[6] + r11 * x[7] + r12 * x[8]
-        vd = r20 * x[6] + r21 * x[7] + r22 * x[8]
-        horizontal = math.hypot(vn, ve)
-        if math.hypot(horizontal, vd) > ap.min_course_speed:
-            # Crab angle (course - heading) and angle of attack (pitch - flight path), low
-            # passed: steering heading + crab to the line of sight makes the course follow it
-            # with the heading's clean rate for damping.
-            blend = dt / (ap.drift_time_constant + dt)
-            crab = ssa(math.atan2(ve, vn) - x[5])
-            attack = ssa(x[4] - math.atan2(-vd, horizontal))
-            g[G_CRAB] += blend * ssa(crab - g[G_CRAB])
-            g[G_ATTACK] += blend * ssa(attack - g[G_ATTACK])
-            g[G_CRAB] = min(max(g[G_CRAB], -ap.max_crab), ap.max_crab)
-            g[G_ATTACK] = min(max(g[G_ATTACK], -ap.max_attack), ap.max_attack)
-        dn, de, dd = aim[0] - p[0], aim[1] - p[1], max(aim[2], ap.min_depth) - p[2]
-        e_heading = ssa(x[5] + g[G_CRAB] - math.atan2(de, dn))
-        e_pitch = ssa(x[4] - g[G_ATTACK] - math.atan2(-dd, math.hypot(dn, de)))
-        autopilot_step(ap, pid, e_distance, e_pitch, e_heading, law.speed, dt, k, u_cmd)
+        v_ned = (
+            r00 * x[6] + r01 * x[7] + r02 * x[8],
+            r10 * x[6] + r11 * x[7] + r12 * x[8],
+            r20 * x[6] + r21 * x[7] + r22 * x[8],
+        )
+        s_target = steer(ap, path, law, g, pid, k, dt, x[0:6], v_ned, u_cmd)
+        moving = not math.isnan(s_target)
 
         for i in range(STATE_SIZE):
             out_x[k, i] = x[i]

@@ -23,7 +23,8 @@ DOCKING = 1
 G_S, G_T0, G_CROSSED, G_T_CROSS, G_RADIAL, G_HEADING, G_CRAB, G_ATTACK = range(8)
 G_NOSE, G_NOSE_N, G_PSI = 8, 9, 12  # nose: distance to the entry plane, NED (3), heading
 G_WAVE_K, G_WAVE_A, G_WAVE_B = 13, 14, 17  # orbital velocity samples: first step, two (3)
-GUIDANCE_STATE_SIZE = 20
+G_ENTRY, G_DOCK_HEADING = 20, 23  # where the dock's entry centre is now (3), its heading
+GUIDANCE_STATE_SIZE = 24
 
 
 class MissionLaw(NamedTuple):
@@ -65,10 +66,11 @@ def nose(law: MissionLaw, x: np.ndarray) -> tuple[float, float, float]:
 
 
 @jit
-def plane_distance(law: MissionLaw, p: tuple[float, float, float]) -> float:
-    """Signed distance (m) of a point ahead of the dock's entry plane."""
-    e, axis = law.dock_entry, law.dock_axis
-    return (p[0] - e[0]) * axis[0] + (p[1] - e[1]) * axis[1] + (p[2] - e[2]) * axis[2]
+def plane_distance(g: np.ndarray, p: tuple[float, float, float]) -> float:
+    """Signed distance (m) of a point ahead of the dock's entry plane, where the dock is now
+    (g[G_ENTRY], g[G_DOCK_HEADING]: it may sway)."""
+    c, s = math.cos(g[G_DOCK_HEADING]), math.sin(g[G_DOCK_HEADING])
+    return (p[0] - g[G_ENTRY]) * c + (p[1] - g[G_ENTRY + 1]) * s
 
 
 @jit
@@ -77,7 +79,7 @@ def remember_nose(law: MissionLaw, g: np.ndarray, x: np.ndarray) -> None:
     step's crossing test."""
     b = nose(law, x)
     g[G_NOSE_N], g[G_NOSE_N + 1], g[G_NOSE_N + 2] = b
-    g[G_NOSE] = plane_distance(law, b)
+    g[G_NOSE] = plane_distance(g, b)
     g[G_PSI] = x[5]
 
 
@@ -89,20 +91,20 @@ def entry_plane_crossing(
     (the step began with :func:`remember_nose`)."""
     b = nose(law, x)
     d_old = g[G_NOSE]
-    d_new = plane_distance(law, b)
+    d_new = plane_distance(g, b)
     if not (d_old < 0.0 <= d_new):
         return False
     # Within one step (3 cm) the nose moves on a straight line to well under a millimetre.
     f = -d_old / (d_new - d_old)
     radial2 = 0.0  # the crossing point lies in the plane: its distance to the entry is radial
     for i in range(3):
-        rel = g[G_NOSE_N + i] + f * (b[i] - g[G_NOSE_N + i]) - law.dock_entry[i]
+        rel = g[G_NOSE_N + i] + f * (b[i] - g[G_NOSE_N + i]) - g[G_ENTRY + i]
         radial2 += rel * rel
     psi = g[G_PSI] + f * ssa(x[5] - g[G_PSI])
     g[G_CROSSED] = 1.0
     g[G_T_CROSS] = t + f * dt
     g[G_RADIAL] = math.sqrt(radial2)
-    g[G_HEADING] = abs(ssa(psi - law.dock_heading))
+    g[G_HEADING] = abs(ssa(psi - g[G_DOCK_HEADING]))
     return True
 
 

@@ -31,6 +31,8 @@ from uuvtwin.core.environment.waves import wave_field
 from uuvtwin.core.scenarios.loop import fly
 from uuvtwin.core.scenarios.mission import (
     G_CROSSED,
+    G_DOCK_HEADING,
+    G_ENTRY,
     G_HEADING,
     G_RADIAL,
     G_S,
@@ -157,6 +159,8 @@ def take_off(scenario: Scenario, prep: Prepared) -> Flight:
     g = np.zeros(GUIDANCE_STATE_SIZE)
     g[G_T0] = -1.0
     g[G_WAVE_K] = -1.0
+    g[G_ENTRY : G_ENTRY + 3] = prep.law.dock_entry
+    g[G_DOCK_HEADING] = prep.law.dock_heading
     return Flight(
         prep=prep,
         dt=dt,
