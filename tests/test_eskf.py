@@ -32,7 +32,9 @@ from uuvtwin.core.sensors.ins import ins_init_from_truth, ins_ned
 
 @pytest.fixture(scope="module")
 def run():
-    return simulate(preset("docking"), 1)
+    scenario = preset("docking")
+    scenario.navigation.enabled = False  # the true trajectory of issue 2's autopilot
+    return simulate(scenario, 1)
 
 
 def test_ins_with_dvl_aiding_drifts_less_than_one_percent_of_distance(run):

@@ -245,7 +245,9 @@ def test_point_samples_are_not_enough_in_a_rolling_vehicle():
 
 @pytest.fixture(scope="module")
 def docking():
+    # flown on the true state: the smooth trajectory of issue 2's autopilot
     scenario = preset("docking")
+    scenario.navigation.enabled = False
     assert scenario.dt == DT
     trace = simulate(scenario, 1).trace
     return scenario, trace

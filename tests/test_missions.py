@@ -18,9 +18,14 @@ from uuvtwin.core.scenarios.run import simulate
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
+def on_truth(name):
+    """A preset flown on the true state (issue 2's control, before the sensors)."""
+    return apply_overrides(preset(name), ["navigation.enabled=false"])
+
+
 @pytest.mark.parametrize("seed", range(1, 21))
 def test_docking_on_the_true_state_succeeds(seed):
-    summary = simulate(preset("docking"), seed).summary
+    summary = simulate(on_truth("docking"), seed).summary
     assert summary["finite"]
     assert summary["docked"], summary
     assert summary["terminal_radial_error_m"] <= 0.25
@@ -50,7 +55,7 @@ def test_spiral_time_is_counted_from_its_start():
 
 
 def test_a_scenario_and_seed_reproduce_a_run_bit_for_bit():
-    scenario = preset("docking").model_copy(update={"duration": 60.0})
+    scenario = on_truth("docking").model_copy(update={"duration": 60.0})
     a, b = simulate(scenario, 7).trace, simulate(scenario, 7).trace
     c = simulate(scenario, 8).trace
     for name in ("eta", "nu", "u", "current"):
@@ -59,7 +64,7 @@ def test_a_scenario_and_seed_reproduce_a_run_bit_for_bit():
 
 
 def test_plain_pid_with_the_same_interface_also_docks():
-    summary = simulate(apply_overrides(preset("docking"), ["autopilot.kind=pid"]), 3).summary
+    summary = simulate(apply_overrides(on_truth("docking"), ["autopilot.kind=pid"]), 3).summary
     assert summary["docked"]
 
 
@@ -77,7 +82,9 @@ PLAIN_MISSION = """
 import json, numpy as np
 from uuvtwin.core.scenarios.presets import preset
 from uuvtwin.core.scenarios.run import simulate
-trace = simulate(preset("{name}").model_copy(update={{"duration": 4.0}}), 5).trace
+scenario = preset("{name}").model_copy(update={{"duration": 4.0}})
+scenario.navigation.enabled = False
+trace = simulate(scenario, 5).trace
 print(json.dumps({{"eta": trace.eta.tolist(), "u": trace.u.tolist()}}))
 """
 
@@ -94,7 +101,7 @@ def test_mission_loop_compiled_and_plain_python_agree(name):
         check=True,
     )
     plain = json.loads(out.stdout)
-    compiled = simulate(preset(name).model_copy(update={"duration": 4.0}), 5).trace
+    compiled = simulate(on_truth(name).model_copy(update={"duration": 4.0}), 5).trace
     assert np.allclose(plain["eta"], compiled.eta, rtol=0, atol=1e-9)
     assert np.allclose(plain["u"], compiled.u, rtol=0, atol=1e-9)
 

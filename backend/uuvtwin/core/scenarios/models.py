@@ -13,6 +13,17 @@ from uuvtwin.core.control.autopilot import AutopilotSettings
 from uuvtwin.core.environment.current import CurrentSettings
 from uuvtwin.core.environment.seabed import SeabedSettings
 from uuvtwin.core.environment.waves import WaveSettings
+from uuvtwin.core.navigation.eskf import FilterSettings
+from uuvtwin.core.navigation.modes import ModeSettings
+from uuvtwin.core.sensors.camera import CameraSettings
+from uuvtwin.core.sensors.depth import DepthSettings
+from uuvtwin.core.sensors.dock import DockSettings
+from uuvtwin.core.sensors.dvl import DvlSettings
+from uuvtwin.core.sensors.gps import GpsSettings
+from uuvtwin.core.sensors.imu import ImuSettings
+from uuvtwin.core.sensors.optics import DockLight, WaterOptics
+from uuvtwin.core.sensors.photodetector import PhotodetectorSettings
+from uuvtwin.core.sensors.usbl import UsblSettings
 from uuvtwin.core.vehicle.remus100 import VehicleSettings
 
 Vec3 = tuple[float, float, float]
@@ -26,6 +37,35 @@ class EnvironmentSettings(Strict):
     current: CurrentSettings = CurrentSettings()
     waves: WaveSettings = WaveSettings()
     seabed: SeabedSettings = SeabedSettings()
+    water: WaterOptics = WaterOptics()
+    dock: DockSettings = Field(
+        DockSettings(),
+        description="the dock's sway and light offset; its position and heading are the "
+        "docking mission's dock_position and dock_heading",
+    )
+    light: DockLight = DockLight()
+
+
+class SensorSettings(Strict):
+    imu: ImuSettings = ImuSettings()
+    dvl: DvlSettings = DvlSettings()
+    depth: DepthSettings = DepthSettings()
+    gps: GpsSettings = GpsSettings()
+    usbl: UsblSettings = UsblSettings()
+    camera: CameraSettings = CameraSettings()
+    photodetector: PhotodetectorSettings = PhotodetectorSettings()
+
+
+class NavigationSettings(Strict):
+    enabled: bool = Field(
+        False, description="fly on the navigation's estimate (true) or on the true state"
+    )
+    filter: FilterSettings = FilterSettings()
+    modes: ModeSettings = ModeSettings()
+    camera_noise: float = Field(0.002, gt=0, description="rad, bearing noise the filter assumes")
+    photodetector_noise: float = Field(
+        0.003, gt=0, description="rad, bearing noise the filter assumes"
+    )
 
 
 class InitialState(Strict):
@@ -97,3 +137,5 @@ class Scenario(Strict):
     autopilot: AutopilotSettings = AutopilotSettings()
     initial: InitialState = InitialState()
     mission: Mission = DockingMission()
+    sensors: SensorSettings = SensorSettings()
+    navigation: NavigationSettings = NavigationSettings()

@@ -4,7 +4,13 @@ import json
 import math
 from typing import Any
 
-from uuvtwin.core.scenarios.models import DockingMission, InitialState, Scenario, SpiralMission
+from uuvtwin.core.scenarios.models import (
+    DockingMission,
+    InitialState,
+    NavigationSettings,
+    Scenario,
+    SpiralMission,
+)
 
 
 def spiral() -> Scenario:
@@ -24,6 +30,7 @@ def docking() -> Scenario:
         duration=1500.0,
         initial=InitialState(attitude=(0.0, 0.0, math.radians(45))),
         mission=DockingMission(),
+        navigation=NavigationSettings(enabled=True),
     )
 
 

@@ -28,6 +28,11 @@ from uuvtwin.core.environment.current import CurrentProcess
 from uuvtwin.core.environment.sea import Sea, sea
 from uuvtwin.core.environment.seabed import Seabed, seabed_from_settings
 from uuvtwin.core.environment.waves import wave_field
+from uuvtwin.core.geodesy import DEFAULT_ORIGIN
+from uuvtwin.core.navigation.bearings import fuse_bearings
+from uuvtwin.core.navigation.eskf import initial_covariance, nav_filter
+from uuvtwin.core.navigation.eskf import new_workspace as new_nav_workspace
+from uuvtwin.core.navigation.modes import NAMES
 from uuvtwin.core.scenarios.loop import fly
 from uuvtwin.core.scenarios.mission import (
     G_CROSSED,
@@ -45,9 +50,39 @@ from uuvtwin.core.scenarios.mission import (
     target_distance,
 )
 from uuvtwin.core.scenarios.models import DockingMission, Scenario, SpiralMission
+from uuvtwin.core.scenarios.navigated import (
+    MAX_EVENTS,
+    S_EVENTS,
+    S_MODE,
+    STATUS_SIZE,
+    Navigator,
+    NavMemory,
+    Suite,
+    estimate,
+    fly_navigated,
+)
+from uuvtwin.core.sensors import depth as depth_sensor
+from uuvtwin.core.sensors import dvl as dvl_sensor
+from uuvtwin.core.sensors import gps as gps_sensor
+from uuvtwin.core.sensors import image_nav
+from uuvtwin.core.sensors import imu as imu_sensor
+from uuvtwin.core.sensors import photodetector as photo_sensor
+from uuvtwin.core.sensors import usbl as usbl_sensor
+from uuvtwin.core.sensors.camera import CameraSettings, render
+from uuvtwin.core.sensors.depth import compile_depth
+from uuvtwin.core.sensors.dock import compile_dock, dock_pose, light_position
+from uuvtwin.core.sensors.dvl import compile_dvl
+from uuvtwin.core.sensors.gps import compile_gps
+from uuvtwin.core.sensors.image_nav import image_navigation
+from uuvtwin.core.sensors.imu import compile_imu, imu_bias_init
+from uuvtwin.core.sensors.ins import ins_init_from_truth
+from uuvtwin.core.sensors.optics import compile_optics
+from uuvtwin.core.sensors.photodetector import compile_photodetector
+from uuvtwin.core.sensors.usbl import compile_usbl
 from uuvtwin.core.vehicle.dynamics import (
     STATE_SIZE,
     VehicleModel,
+    rotation,
     vehicle_model,
 )
 
@@ -64,9 +99,19 @@ class Trace:
     desired: np.ndarray
     current: np.ndarray
     path: np.ndarray
+    estimate: np.ndarray
+    """(N, 6) the navigation's eta; NaN when the run flew on the true state."""
+    estimate_velocity: np.ndarray
+    """(N, 3) the navigation's velocity over ground, NED (m/s)."""
+    mode: np.ndarray
+    """(N,) navigation mode 1-4 (I-IV); 0 when the run flew on the true state."""
+    sensors: dict[str, np.ndarray]
+    """Each sensor's messages, one row per sample, columns as its module's FIELDS."""
 
     def save(self, file: Any) -> None:
-        np.savez_compressed(file, **self.__dict__)
+        arrays = {k: v for k, v in self.__dict__.items() if k != "sensors"}
+        arrays.update({f"sensor_{name}": log for name, log in self.sensors.items()})
+        np.savez_compressed(file, **arrays)
 
 
 @dataclass
@@ -91,7 +136,7 @@ class Prepared:
 
 
 def streams(seed: int) -> dict[str, np.random.Generator]:
-    names = ("current", "waves", "seabed")
+    names = ("current", "waves", "seabed", "sensors", "camera", "navigation")
     children = np.random.SeedSequence(seed).spawn(len(names))
     return {n: np.random.default_rng(c) for n, c in zip(names, children, strict=True)}
 
@@ -136,6 +181,144 @@ def sample_path(path: Path, length: float, step: float) -> np.ndarray:
 
 
 @dataclass
+class Navigation:
+    """What a flight on the estimate carries besides the truth loop's state."""
+
+    suite: Suite
+    nav: Navigator
+    mem: NavMemory
+    rng: np.random.Generator
+    camera_rng: np.random.Generator
+    camera: CameraSettings
+    camera_sigma: float
+    camera_messages: list[np.ndarray]
+
+
+def _every(rate: float, dt: float) -> int:
+    return max(1, round(1.0 / (rate * dt)))
+
+
+def _log(n_steps: int, every: int, size: int) -> np.ndarray:
+    return np.full((n_steps // every + 1, size), np.nan)
+
+
+def navigation_for(scenario: Scenario, prep: Prepared, seed: int) -> Navigation:
+    """Compile the sensors and start the filter near the truth (its initial errors drawn
+    from the filter's own initial uncertainty)."""
+    rng = streams(seed)
+    n = round(scenario.duration / scenario.dt)
+    sensors, env, dt = scenario.sensors, scenario.environment, scenario.dt
+    law = prep.law
+    dock = compile_dock(
+        env.dock.model_copy(update={"position": tuple(law.dock_entry), "heading": law.dock_heading})
+    )
+    suite = Suite(
+        imu=compile_imu(sensors.imu),
+        dvl=compile_dvl(sensors.dvl),
+        depth=compile_depth(sensors.depth),
+        gps=compile_gps(sensors.gps),
+        usbl=compile_usbl(sensors.usbl, dock),
+        photodetector=compile_photodetector(sensors.photodetector),
+        optics=compile_optics(env.water, env.light),
+        dock=dock,
+        dvl_mount=np.array(sensors.dvl.mount_position, dtype=float),
+        photodetector_mount=np.array(sensors.photodetector.mount_offset, dtype=float),
+        every_dvl=_every(sensors.dvl.rate, dt),
+        every_depth=_every(sensors.depth.rate, dt),
+        every_gps=_every(sensors.gps.rate, dt),
+        every_usbl=_every(sensors.usbl.rate, dt),
+        every_photodetector=_every(sensors.photodetector.rate, dt),
+        every_camera=_every(sensors.camera.message_rate, dt),
+    )
+    settings = scenario.navigation
+    origin = DEFAULT_ORIGIN
+    start = prep.x0.copy()
+    nav_rng = rng["navigation"]
+    f = settings.filter
+    start[0:3] += f.initial_position * nav_rng.standard_normal(3)
+    start[3:6] += f.initial_attitude * nav_rng.standard_normal(3)
+    entry = law.dock_entry.copy()
+    light = np.array(light_position(dock, entry[0], entry[1], entry[2], law.dock_heading))
+    modes = settings.modes
+    nav = Navigator(
+        filter=nav_filter(f, sensors.imu, origin),
+        thresholds=(modes.usbl_distance, modes.camera_distance, modes.light_distance),
+        hysteresis=modes.hysteresis,
+        dock_entry=entry,
+        dock_light=light,
+        photodetector_sigma=settings.photodetector_noise,
+    )
+    sensor_rng = rng["sensors"]
+    mem = NavMemory(
+        ins=ins_init_from_truth(origin, start[0:6], start[6:12]),
+        bias_est=np.zeros(6),
+        bias_true=imu_bias_init(suite.imu, sensor_rng),
+        P=initial_covariance(f, sensors.imu),
+        imu_msg=np.zeros(imu_sensor.SIZE),
+        dvl_msg=np.zeros(dvl_sensor.SIZE),
+        depth_msg=np.zeros(depth_sensor.SIZE),
+        gps_msg=np.zeros(gps_sensor.SIZE),
+        usbl_msg=np.zeros(usbl_sensor.SIZE),
+        photo_msg=np.zeros(len(photo_sensor.FIELDS)),
+        status=np.zeros(STATUS_SIZE),
+        events=np.zeros((MAX_EVENTS, 3)),
+        work=new_nav_workspace(),
+        log_dvl=_log(n, suite.every_dvl, dvl_sensor.SIZE),
+        log_depth=_log(n, suite.every_depth, depth_sensor.SIZE),
+        log_gps=_log(n, suite.every_gps, gps_sensor.SIZE),
+        log_usbl=_log(n, suite.every_usbl, usbl_sensor.SIZE),
+        log_photodetector=_log(n, suite.every_photodetector, len(photo_sensor.FIELDS)),
+    )
+    return Navigation(
+        suite=suite,
+        nav=nav,
+        mem=mem,
+        rng=sensor_rng,
+        camera_rng=rng["camera"],
+        camera=sensors.camera,
+        camera_sigma=settings.camera_noise,
+        camera_messages=[],
+    )
+
+
+def camera_message(flight: "Flight", nav: Navigation) -> None:
+    """Render the camera's frame at step flight.k from the true pose, run the image
+    navigation and fuse its bearings (OpenCV: outside the compiled loop)."""
+    k, x, p = flight.k, flight.x, flight.prep
+    t = k * flight.dt
+    pose = dock_pose(nav.suite.dock, t, p.currents[k])
+    light = np.array(light_position(nav.suite.dock, *pose))
+    axis = np.array([-math.cos(pose[3]), -math.sin(pose[3]), 0.0])
+    C = rotation(x[3], x[4], x[5])
+    mount = np.array(nav.camera.mount_offset, dtype=float)
+    image = render(
+        x[0:3] + C @ mount,
+        C,
+        light,
+        axis,
+        float(x[2]),
+        nav.camera,
+        nav.suite.optics,
+        nav.camera_rng,
+    )
+    msg = image_navigation(image, nav.camera, t)
+    nav.camera_messages.append(msg)
+    if msg[image_nav.VALID]:
+        m = nav.mem
+        fuse_bearings(
+            nav.nav.filter,
+            m.ins,
+            m.bias_est,
+            m.P,
+            (float(msg[image_nav.BEARING_H]), float(msg[image_nav.BEARING_V])),
+            nav.camera_sigma,
+            mount,
+            nav.nav.dock_light,
+            m.work,
+        )
+
+
+@dataclass
 class Flight:
     """A run between two chunks: the loop's state and the trace rows written so far."""
 
@@ -148,11 +331,14 @@ class Flight:
     out_x: np.ndarray
     out_u: np.ndarray
     out_ref: np.ndarray
+    out_est: np.ndarray
+    out_mode: np.ndarray
+    navigation: Navigation | None = None
     k: int = 0
     """Next step; rows 0..k-1 of the outputs are written."""
 
 
-def take_off(scenario: Scenario, prep: Prepared) -> Flight:
+def take_off(scenario: Scenario, prep: Prepared, seed: int) -> Flight:
     """A flight at t = 0 with room for the scenario's whole duration."""
     dt = scenario.dt
     n = round(scenario.duration / dt)
@@ -171,30 +357,66 @@ def take_off(scenario: Scenario, prep: Prepared) -> Flight:
         out_x=np.full((n + 1, STATE_SIZE), np.nan),
         out_u=np.full((n + 1, 3), np.nan),
         out_ref=np.full((n + 1, 3), np.nan),
+        out_est=np.full((n + 1, 9), np.nan),
+        out_mode=np.zeros(n + 1),
+        navigation=navigation_for(scenario, prep, seed) if scenario.navigation.enabled else None,
     )
 
 
 def advance(flight: Flight, k_end: int) -> bool:
     """Fly on to step k_end; False when the flight ended early (entry plane, or not finite)."""
     p = flight.prep
-    k_next = fly(
-        p.model,
-        p.ocean,
-        p.path,
-        p.autopilot,
-        p.law,
-        flight.x,
-        flight.pid,
-        flight.g,
-        p.currents,
-        flight.dt,
-        flight.wave_steps,
-        flight.k,
-        k_end,
-        flight.out_x,
-        flight.out_u,
-        flight.out_ref,
-    )
+    nav = flight.navigation
+    if nav is None:
+        k_next = fly(
+            p.model,
+            p.ocean,
+            p.path,
+            p.autopilot,
+            p.law,
+            flight.x,
+            flight.pid,
+            flight.g,
+            p.currents,
+            flight.dt,
+            flight.wave_steps,
+            flight.k,
+            k_end,
+            flight.out_x,
+            flight.out_u,
+            flight.out_ref,
+        )
+    else:
+        while True:
+            k_next = fly_navigated(
+                p.model,
+                p.ocean,
+                p.seabed,
+                p.path,
+                p.autopilot,
+                p.law,
+                nav.suite,
+                nav.nav,
+                nav.mem,
+                nav.rng,
+                flight.x,
+                flight.pid,
+                flight.g,
+                p.currents,
+                flight.dt,
+                flight.wave_steps,
+                flight.k,
+                k_end,
+                flight.out_x,
+                flight.out_u,
+                flight.out_ref,
+                flight.out_est,
+                flight.out_mode,
+            )
+            if k_next >= 0:
+                break
+            flight.k = -k_next - 1
+            camera_message(flight, nav)
     flight.k = k_next
     return k_next == k_end and bool(np.all(np.isfinite(flight.x)))
 
@@ -208,7 +430,7 @@ def simulate(
     """Run a scenario to its end (duration, or the dock's entry plane)."""
     wall0 = time.perf_counter()
     prep = prepare(scenario, seed)
-    flight = take_off(scenario, prep)
+    flight = take_off(scenario, prep, seed)
     n = flight.out_x.shape[0] - 1
     per_chunk = max(1, round(chunk / flight.dt))
     while flight.k < n:
@@ -219,6 +441,7 @@ def simulate(
             break
     trace = land(flight)
     summary = summarise(scenario, seed, trace, flight.g, time.perf_counter() - wall0)
+    summary.update(navigation_summary(flight, trace))
     return RunResult(summary=summary, trace=trace, seabed=prep.seabed)
 
 
@@ -227,6 +450,10 @@ def land(flight: Flight) -> Trace:
     k, p, g = flight.k, flight.prep, flight.g
     flight.out_x[k] = flight.x
     flight.out_u[k] = flight.out_u[k - 1]  # the last command still acts at the end
+    if flight.navigation is not None:
+        v = estimate(flight.navigation.nav, flight.navigation.mem, flight.out_est[k])
+        flight.out_est[k, 6:9] = v
+        flight.out_mode[k] = flight.navigation.mem.status[S_MODE]
     s_target = target_distance(p.law, g, k * flight.dt, float(g[G_S]))
     if not math.isnan(s_target):
         flight.out_ref[k] = path_point(p.path, s_target)
@@ -240,7 +467,61 @@ def land(flight: Flight) -> Trace:
         desired=flight.out_ref[:rows],
         current=p.currents[:rows],
         path=sample_path(p.path, float(g[G_S]) + 50.0, 1.0),
+        estimate=flight.out_est[:rows, 0:6],
+        estimate_velocity=flight.out_est[:rows, 6:9],
+        mode=flight.out_mode[:rows],
+        sensors=sensor_logs(flight, k),
     )
+
+
+def sensor_logs(flight: "Flight", k: int) -> dict[str, np.ndarray]:
+    """The messages each sensor produced up to step k (rows where none was due are left out)."""
+    nav = flight.navigation
+    if nav is None:
+        return {}
+    m = nav.mem
+    logs = {
+        "dvl": m.log_dvl,
+        "depth": m.log_depth,
+        "gps": m.log_gps,
+        "usbl": m.log_usbl,
+        "photodetector": m.log_photodetector,
+    }
+    out = {
+        name: log[np.isfinite(log[:, 0]) & (log[:, 0] <= k * flight.dt)]
+        for name, log in logs.items()
+    }
+    out["camera"] = np.array(nav.camera_messages).reshape(-1, len(image_nav.FIELDS))
+    return out
+
+
+def navigation_summary(flight: Flight, trace: Trace) -> dict[str, Any]:
+    """Mode hand-overs and estimate errors (null when the run flew on the true state)."""
+    nav = flight.navigation
+    if nav is None:
+        return {
+            "nav_mode_transitions": None,
+            "max_position_error_m": None,
+            "final_estimate_error_m": None,
+        }
+    n = int(nav.mem.status[S_EVENTS])
+    transitions = [
+        {"t_s": float(t), "mode": NAMES[int(mode)], "distance_m": float(d)}
+        for t, mode, d in nav.mem.events[:n]
+    ]
+    error = np.linalg.norm(trace.estimate[:, 0:3] - trace.eta[:, 0:3], axis=1)
+    per_mode = {
+        NAMES[mode]: float(np.max(error[trace.mode == mode]))
+        for mode in NAMES
+        if np.any(trace.mode == mode)
+    }
+    return {
+        "nav_mode_transitions": transitions,
+        "max_position_error_m": per_mode,
+        "final_estimate_error_m": float(error[-1]),
+        "camera_messages": len(nav.camera_messages),
+        "camera_detections": int(sum(m[image_nav.VALID] for m in nav.camera_messages)),
+    }
 
 
 def summarise(
