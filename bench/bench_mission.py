@@ -1,12 +1,13 @@
-"""Real-time factor of the paper's missions, end to end (no sensors yet).
+"""Real-time factor of the paper's missions, end to end.
 
 Run from backend/:  ``uv run python ../bench/bench_mission.py``
 
 ``simulate()`` from the scenario to the summary: building the environment, the compiled
 mission loop, the trace and the summary. The docking mission (1414 m, ~950 s simulated)
-for seeds 1-5, and the spiral (300 s). Baseline measured in this run: the same code as
-plain Python (``NUMBA_DISABLE_JIT=1``, in a subprocess) on the mission's first 10 s.
-Target: docking real-time factor >= 3000.
+flown on the true state (target >= 3000x) and on navigation with every sensor, the camera
+rendered and processed at 10 Hz from 50 m (target >= 300x), seeds 1-5; the spiral (300 s)
+on the true state. Baseline measured in this run: the same code as plain Python
+(``NUMBA_DISABLE_JIT=1``, in a subprocess) on the mission's first 10 s.
 """
 
 import json
@@ -18,11 +19,17 @@ from _common import machine, run_plain
 from uuvtwin.core.scenarios.presets import preset
 from uuvtwin.core.scenarios.run import simulate
 
-TARGET_RTF = 3000.0
+VARIANTS = {
+    "docking-truth": ("docking", False, 3000.0),
+    "docking-navigation": ("docking", True, 300.0),
+    "spiral-truth": ("spiral", False, None),
+}
 
 
-def rtf(name: str, seed: int, duration: float | None = None) -> float:
+def rtf(variant: str, seed: int, duration: float | None = None) -> float:
+    name, navigation, _ = VARIANTS[variant]
     scenario = preset(name)
+    scenario.navigation.enabled = navigation
     if duration is not None:
         scenario = scenario.model_copy(update={"duration": duration})
     t0 = time.perf_counter()
@@ -35,18 +42,19 @@ def main() -> None:
         print(json.dumps({"rtf": rtf(sys.argv[2], 1, duration=10.0)}))
         return
     print(machine())
-    for name, seeds in (("docking", range(1, 6)), ("spiral", range(1, 4))):
-        rtf(name, 1, duration=5.0)  # compile (or load the cache) outside the timing
-        factors = [rtf(name, seed) for seed in seeds]
+    for variant, (_, _, target) in VARIANTS.items():
+        seeds = range(1, 6) if target else range(1, 4)
+        rtf(variant, 1, duration=5.0)  # compile (or load the cache) outside the timing
+        factors = [rtf(variant, seed) for seed in seeds]
         median = statistics.median(factors)
-        baseline = run_plain(__file__, name)["rtf"]
+        baseline = run_plain(__file__, variant)["rtf"]
         print(
-            f"{name:8s} real-time factor median {median:7.0f}x (min {min(factors):.0f}, "
+            f"{variant:19s} real-time factor median {median:7.0f}x (min {min(factors):.0f}, "
             f"max {max(factors):.0f}, seeds {seeds.start}-{seeds.stop - 1}); plain Python "
             f"{baseline:.1f}x; compiled/plain {median / baseline:.0f}"
         )
-        if name == "docking":
-            print(f"  target >= {TARGET_RTF:.0f}x: {median / TARGET_RTF:.2f} of target")
+        if target:
+            print(f"  target >= {target:.0f}x: {median / target:.2f} of target")
 
 
 if __name__ == "__main__":

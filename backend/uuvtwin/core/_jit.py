@@ -35,3 +35,7 @@ if not os.environ.get("NUMBA_CACHE_DIR"):
 
 jit: Any = numba.njit(cache=True, error_model="numpy")
 """Decorator for core kernels: ``@jit`` compiles with numba and caches the machine code."""
+
+jit_inline: Any = numba.njit(cache=True, error_model="numpy", inline="always")
+"""For a kernel called once a step with large NamedTuple arguments: numba inlines it into
+its caller, so the arguments are not copied at every call."""

@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 
-from uuvtwin.core._jit import jit
+from uuvtwin.core._jit import jit, jit_inline
 from uuvtwin.core.control.autopilot import Autopilot, autopilot_step
 from uuvtwin.core.control.guidance import Path, carrot, path_point, project
 from uuvtwin.core.control.pid import ssa
@@ -60,7 +60,7 @@ def water(
     )
 
 
-@jit
+@jit_inline
 def steer(
     ap: Autopilot,
     path: Path,
