@@ -30,7 +30,7 @@ PLAIN_STEPS = 300
 
 
 def fly_steps(scenario: Scenario, prep: Prepared, n: int) -> int:
-    flight = take_off(scenario, prep)
+    flight = take_off(scenario, prep, 1)
     advance(flight, n)
     return flight.k
 
@@ -60,6 +60,7 @@ def cruising(prep: Prepared) -> np.ndarray:
 def per_step_us(variant: str, n: int, repeats: int) -> float:
     """Microseconds per step of ``variant`` ('mission', 'mission-rules-every-step', 'rk4')."""
     scenario = preset("docking")
+    scenario.navigation.enabled = False  # the control step of the truth loop (issue 2)
     if variant == "mission-rules-every-step":
         scenario = apply_overrides(scenario, [f"autopilot.gain_update_period={scenario.dt}"])
     prep = prepare(scenario, 1)

@@ -23,8 +23,8 @@ DOCKING = 1
 G_S, G_T0, G_CROSSED, G_T_CROSS, G_RADIAL, G_HEADING, G_CRAB, G_ATTACK = range(8)
 G_NOSE, G_NOSE_N, G_PSI = 8, 9, 12  # nose: distance to the entry plane, NED (3), heading
 G_WAVE_K, G_WAVE_A, G_WAVE_B = 13, 14, 17  # orbital velocity samples: first step, two (3)
-G_ENTRY, G_DOCK_HEADING = 20, 23  # where the dock's entry centre is now (3), its heading
-GUIDANCE_STATE_SIZE = 24
+G_ENTRY, G_DOCK_HEADING, G_AXIS = 20, 23, 24  # the dock now: entry (3), heading, cos/sin (2)
+GUIDANCE_STATE_SIZE = 26
 
 
 class MissionLaw(NamedTuple):
@@ -69,8 +69,15 @@ def nose(law: MissionLaw, x: np.ndarray) -> tuple[float, float, float]:
 def plane_distance(g: np.ndarray, p: tuple[float, float, float]) -> float:
     """Signed distance (m) of a point ahead of the dock's entry plane, where the dock is now
     (g[G_ENTRY], g[G_DOCK_HEADING]: it may sway)."""
-    c, s = math.cos(g[G_DOCK_HEADING]), math.sin(g[G_DOCK_HEADING])
-    return (p[0] - g[G_ENTRY]) * c + (p[1] - g[G_ENTRY + 1]) * s
+    return (p[0] - g[G_ENTRY]) * g[G_AXIS] + (p[1] - g[G_ENTRY + 1]) * g[G_AXIS + 1]
+
+
+@jit
+def place_dock(g: np.ndarray, north: float, east: float, down: float, heading: float) -> None:
+    """Where the dock's entry is now (it may sway)."""
+    g[G_ENTRY], g[G_ENTRY + 1], g[G_ENTRY + 2] = north, east, down
+    g[G_DOCK_HEADING] = heading
+    g[G_AXIS], g[G_AXIS + 1] = math.cos(heading), math.sin(heading)
 
 
 @jit

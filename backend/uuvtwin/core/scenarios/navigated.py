@@ -33,10 +33,9 @@ from uuvtwin.core.navigation.modes import FINAL, MEDIUM_LONG, mode_for
 from uuvtwin.core.scenarios.loop import steer, water
 from uuvtwin.core.scenarios.mission import (
     DOCKING,
-    G_DOCK_HEADING,
-    G_ENTRY,
     MissionLaw,
     entry_plane_crossing,
+    place_dock,
     remember_nose,
 )
 from uuvtwin.core.sensors import depth as depth_sensor
@@ -188,7 +187,7 @@ def fly_navigated(
 
         # the truth: the dock sways, the vehicle moves
         pose = dock_pose(suite.dock, t, currents[k])
-        g[G_ENTRY], g[G_ENTRY + 1], g[G_ENTRY + 2], g[G_DOCK_HEADING] = pose
+        place_dock(g, pose[0], pose[1], pose[2], pose[3])
         water0 = water(ocean, g, currents, x, k, dt, wave_steps)
         water1 = water(ocean, g, currents, x, k + 1, dt, wave_steps)
         if law.kind == DOCKING:

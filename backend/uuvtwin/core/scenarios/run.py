@@ -36,8 +36,6 @@ from uuvtwin.core.navigation.modes import NAMES
 from uuvtwin.core.scenarios.loop import fly
 from uuvtwin.core.scenarios.mission import (
     G_CROSSED,
-    G_DOCK_HEADING,
-    G_ENTRY,
     G_HEADING,
     G_RADIAL,
     G_S,
@@ -46,6 +44,7 @@ from uuvtwin.core.scenarios.mission import (
     G_WAVE_K,
     GUIDANCE_STATE_SIZE,
     MissionLaw,
+    place_dock,
     plan,
     target_distance,
 )
@@ -345,8 +344,8 @@ def take_off(scenario: Scenario, prep: Prepared, seed: int) -> Flight:
     g = np.zeros(GUIDANCE_STATE_SIZE)
     g[G_T0] = -1.0
     g[G_WAVE_K] = -1.0
-    g[G_ENTRY : G_ENTRY + 3] = prep.law.dock_entry
-    g[G_DOCK_HEADING] = prep.law.dock_heading
+    entry = prep.law.dock_entry
+    place_dock(g, entry[0], entry[1], entry[2], prep.law.dock_heading)
     return Flight(
         prep=prep,
         dt=dt,
