@@ -98,6 +98,10 @@ def test_summary_and_trace_carry_the_navigation():
     }
     assert trace.estimate.shape == trace.eta.shape
     assert np.all(np.isfinite(trace.estimate))
+    # the covariance is an output too: position sigma a few metres at most, never zero
+    sigma = trace.estimate_sigma
+    assert sigma.shape == (len(trace.t), 15) and np.all(sigma > 0)
+    assert np.all(sigma[:, 0:3] < 5.0)
     assert set(trace.sensors) >= {"dvl", "depth", "gps", "usbl", "photodetector", "camera"}
     # GPS gives a fix only with the antenna at the surface (depth < 0.5 m)
     gps = trace.sensors["gps"]

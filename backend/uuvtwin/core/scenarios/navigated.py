@@ -177,6 +177,8 @@ def fly_navigated(
         for i in range(6):
             out_est[k, i] = eta_est[i]
         out_est[k, 6], out_est[k, 7], out_est[k, 8] = v_est
+        for i in range(mem.P.shape[0]):
+            out_est[k, 9 + i] = math.sqrt(mem.P[i, i])
         out_mode[k] = mode
         for i in range(3):
             out_u[k, i] = u_cmd[i]

@@ -102,6 +102,9 @@ class Trace:
     """(N, 6) the navigation's eta; NaN when the run flew on the true state."""
     estimate_velocity: np.ndarray
     """(N, 3) the navigation's velocity over ground, NED (m/s)."""
+    estimate_sigma: np.ndarray
+    """(N, 15) the filter's standard deviations: position (m, NED), velocity (m/s),
+    attitude (rad), gyro bias (rad/s), accelerometer bias (m/s^2)."""
     mode: np.ndarray
     """(N,) navigation mode 1-4 (I-IV); 0 when the run flew on the true state."""
     sensors: dict[str, np.ndarray]
@@ -356,7 +359,7 @@ def take_off(scenario: Scenario, prep: Prepared, seed: int) -> Flight:
         out_x=np.full((n + 1, STATE_SIZE), np.nan),
         out_u=np.full((n + 1, 3), np.nan),
         out_ref=np.full((n + 1, 3), np.nan),
-        out_est=np.full((n + 1, 9), np.nan),
+        out_est=np.full((n + 1, 9 + 15), np.nan),
         out_mode=np.zeros(n + 1),
         navigation=navigation_for(scenario, prep, seed) if scenario.navigation.enabled else None,
     )
@@ -450,8 +453,10 @@ def land(flight: Flight) -> Trace:
     flight.out_x[k] = flight.x
     flight.out_u[k] = flight.out_u[k - 1]  # the last command still acts at the end
     if flight.navigation is not None:
-        v = estimate(flight.navigation.nav, flight.navigation.mem, flight.out_est[k])
+        mem = flight.navigation.mem
+        v = estimate(flight.navigation.nav, mem, flight.out_est[k])
         flight.out_est[k, 6:9] = v
+        flight.out_est[k, 9:24] = np.sqrt(np.diag(mem.P))
         flight.out_mode[k] = flight.navigation.mem.status[S_MODE]
     s_target = target_distance(p.law, g, k * flight.dt, float(g[G_S]))
     if not math.isnan(s_target):
@@ -468,6 +473,7 @@ def land(flight: Flight) -> Trace:
         path=sample_path(p.path, float(g[G_S]) + 50.0, 1.0),
         estimate=flight.out_est[:rows, 0:6],
         estimate_velocity=flight.out_est[:rows, 6:9],
+        estimate_sigma=flight.out_est[:rows, 9:24],
         mode=flight.out_mode[:rows],
         sensors=sensor_logs(flight, k),
     )
