@@ -1,12 +1,7 @@
 """The Janus DVL: exact velocity and altitude on a tilted plane, lost beams, lock, noise."""
 
-import json
 import math
-import os
-import subprocess
-import sys
 from collections.abc import Callable
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,11 +10,10 @@ from hypothesis import strategies as st
 from pydantic import ValidationError
 from scipy.spatial.transform import Rotation
 
+from plain_python import run_plain
 from uuvtwin.core.environment.seabed import Seabed, SeabedSettings, synthetic_seabed
 from uuvtwin.core.sensors import dvl
 from uuvtwin.core.sensors.dvl import DvlSettings, compile_dvl, dvl_measure, dvl_to_ned
-
-ROOT = Path(__file__).resolve().parents[1]
 
 # a tilted plane d = A + B north + C east (slopes 2.3° and 1.7°) on 10 m cells
 A, B, C = 40.0, 0.04, -0.03
@@ -327,16 +321,7 @@ def run_sequence() -> np.ndarray:
 
 
 def test_compiled_and_plain_agree() -> None:
-    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
-    run = subprocess.run(
-        [sys.executable, "-c", PLAIN_SCRIPT],
-        env=env,
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        check=True,
-    )
-    plain = np.array(json.loads(run.stdout))
+    plain = np.array(run_plain(PLAIN_SCRIPT))
     compiled = run_sequence()
     assert set(compiled[:, dvl.N_BEAMS]) == {2.0, 3.0, 4.0}
     np.testing.assert_array_equal(plain, compiled)  # bit for bit, NaNs in the same places

@@ -1,15 +1,12 @@
 """The 6-DOF model against physics and against references (solve_ivp, Prestero's tables)."""
 
-import json
 import math
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from plain_python import run_plain
 from uuvtwin.core.environment.sea import calm, sea
 from uuvtwin.core.environment.waves import WaveSettings, wave_field
 from uuvtwin.core.vehicle.dynamics import (
@@ -246,17 +243,7 @@ print(json.dumps(list(x)))
 
 
 def test_compiled_and_plain_python_paths_agree():
-    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
-    here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    out = subprocess.run(
-        [sys.executable, "-c", PLAIN_SCRIPT],
-        env=env,
-        cwd=here,
-        capture_output=True,
-        text=True,
-        check=True,
-    )
-    plain = np.array(json.loads(out.stdout))
+    plain = np.array(run_plain(PLAIN_SCRIPT))
     compiled = fly(
         vehicle_model(VehicleSettings()),
         state(u=1.0, n=900 * RPM),

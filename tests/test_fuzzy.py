@@ -1,9 +1,6 @@
 """Fuzzy inference against scikit-fuzzy, the paper's tables, quantization, validation."""
 
 import json
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -12,6 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pydantic import ValidationError
 
+from plain_python import run_plain
 from uuvtwin.core.control.fuzzy import (
     MU_EPS,
     PAPER_DKD,
@@ -349,16 +347,7 @@ def test_compiled_equals_plain_python() -> None:
         "rules": rules.model_dump(),
         "points": points,
     }
-    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
-    run = subprocess.run(
-        [sys.executable, "-c", _SCRIPT],
-        input=json.dumps(spec),
-        capture_output=True,
-        text=True,
-        env=env,
-        check=True,
-    )
-    plain = json.loads(run.stdout)
+    plain = run_plain(_SCRIPT, json.dumps(spec))
     ft = compile_fuzzy(MembershipSet(), outputs, rules)
     compiled = [[float(v).hex() for v in fuzzy_infer(ft, e, ec)] for e, ec in points]
     assert compiled == plain

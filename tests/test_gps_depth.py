@@ -1,15 +1,12 @@
 """GPS (a fix only at the surface) and the pressure depth sensor."""
 
-import json
 import math
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pymap3d as pm
 import pytest
 
+from plain_python import run_plain
 from uuvtwin.core.geodesy import DEFAULT_ORIGIN, ned_to_geodetic
 from uuvtwin.core.sensors import depth as depth_module
 from uuvtwin.core.sensors import gps as gps_module
@@ -164,17 +161,7 @@ print(json.dumps(short_run()))
 
 
 def test_compiled_and_plain_python_paths_agree():
-    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
-    here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    out = subprocess.run(
-        [sys.executable, "-c", PLAIN_SCRIPT],
-        env=env,
-        cwd=here,
-        capture_output=True,
-        text=True,
-        check=True,
-    )
-    plain = np.array(json.loads(out.stdout))
+    plain = np.array(run_plain(PLAIN_SCRIPT))
     compiled = np.array(short_run())
     # the same bits, NaNs where there is no fix or reading
     assert np.array_equal(plain, compiled, equal_nan=True)

@@ -1,16 +1,13 @@
 """The IMU model and the strapdown INS: perfect data must reproduce the truth on the
 ellipsoid; noisy data must drift as a navigation-grade unit does."""
 
-import json
 import math
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from plain_python import run_plain
 from uuvtwin.core.geodesy import DEFAULT_ORIGIN, OMEGA_IE, geodetic_to_ned, gravity, radii
 from uuvtwin.core.scenarios.presets import preset
 from uuvtwin.core.scenarios.run import simulate
@@ -421,17 +418,7 @@ print(json.dumps(short_run()))
 
 
 def test_compiled_and_plain_python_paths_agree():
-    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
-    here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    out = subprocess.run(
-        [sys.executable, "-c", PLAIN_SCRIPT],
-        env=env,
-        cwd=here,
-        capture_output=True,
-        text=True,
-        check=True,
-    )
-    plain = np.array(json.loads(out.stdout))
+    plain = np.array(run_plain(PLAIN_SCRIPT))
     compiled = np.array(short_run())
     assert plain.shape == compiled.shape
     assert np.allclose(plain, compiled, rtol=1e-12, atol=1e-15)

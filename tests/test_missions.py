@@ -1,21 +1,16 @@
 """The paper's missions flown on the true state: docking and spiral, and their robustness."""
 
-import json
 import math
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from plain_python import run_plain
 from uuvtwin.core.control.fuzzy import TERMS
 from uuvtwin.core.scenarios.presets import apply_overrides, preset
 from uuvtwin.core.scenarios.run import simulate
-
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 def on_truth(name):
@@ -91,16 +86,7 @@ print(json.dumps({{"eta": trace.eta.tolist(), "u": trace.u.tolist()}}))
 
 @pytest.mark.parametrize("name", ["docking", "spiral"])
 def test_mission_loop_compiled_and_plain_python_agree(name):
-    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
-    out = subprocess.run(
-        [sys.executable, "-c", PLAIN_MISSION.format(name=name)],
-        env=env,
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        check=True,
-    )
-    plain = json.loads(out.stdout)
+    plain = run_plain(PLAIN_MISSION.format(name=name))
     compiled = simulate(on_truth(name).model_copy(update={"duration": 4.0}), 5).trace
     assert np.allclose(plain["eta"], compiled.eta, rtol=0, atol=1e-9)
     assert np.allclose(plain["u"], compiled.u, rtol=0, atol=1e-9)

@@ -1,16 +1,13 @@
 """The four-quadrant photodetector: quadrant currents, offsets, bearings, range and validity."""
 
-import json
 import math
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 from pydantic import ValidationError
 from scipy.special import erf
 
+from plain_python import run_plain
 from uuvtwin.core.sensors.optics import (
     ELEMENTARY_CHARGE,
     DockLight,
@@ -283,15 +280,7 @@ print(json.dumps(rows))
 
 
 def _run(disable_jit: bool) -> list[list[str]]:
-    env = {**os.environ}
-    if disable_jit:
-        env["NUMBA_DISABLE_JIT"] = "1"
-    else:
-        env.pop("NUMBA_DISABLE_JIT", None)
-    run = subprocess.run(
-        [sys.executable, "-c", _SCRIPT], capture_output=True, text=True, env=env, check=True
-    )
-    rows: list[list[str]] = json.loads(run.stdout)
+    rows: list[list[str]] = run_plain(_SCRIPT, compiled=not disable_jit)
     return rows
 
 

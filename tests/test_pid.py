@@ -2,9 +2,6 @@
 
 import json
 import math
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -12,6 +9,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 from pydantic import ValidationError
 
+from plain_python import run_plain
 from uuvtwin.core.control.fuzzy import RuleSet, compile_fuzzy, fuzzy_infer, quantize
 from uuvtwin.core.control.pid import (
     PID_STATE_SIZE,
@@ -244,15 +242,7 @@ def test_compiled_equals_plain_python() -> None:
         for angular in (False, True)
     }
     spec = {"False": settings[False], "True": settings[True], "dt": 0.05, "errors": errors}
-    run = subprocess.run(
-        [sys.executable, "-c", _SCRIPT],
-        input=json.dumps(spec),
-        capture_output=True,
-        text=True,
-        env={**os.environ, "NUMBA_DISABLE_JIT": "1"},
-        check=True,
-    )
-    plain = json.loads(run.stdout)
+    plain = run_plain(_SCRIPT, json.dumps(spec))
     compiled = []
     for angular in (False, True):
         for fuzzy in (False, True):

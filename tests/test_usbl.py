@@ -1,12 +1,7 @@
 """The USBL: exact fix without noise, accuracy against range, outliers, latency, reach."""
 
 import itertools
-import json
 import math
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,11 +9,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pydantic import ValidationError
 
+from plain_python import run_plain
 from uuvtwin.core.sensors import usbl
 from uuvtwin.core.sensors.dock import DockParams, DockSettings, compile_dock
 from uuvtwin.core.sensors.usbl import UsblSettings, compile_usbl, usbl_measure, wrap_phase
 
-ROOT = Path(__file__).resolve().parents[1]
 HEADING = math.radians(45.0)
 QUIET = {"phase_noise": 0.0, "timing_noise": 0.0, "outlier_probability": 0.0}
 
@@ -267,16 +262,7 @@ def run_sequence() -> np.ndarray:
 
 
 def test_compiled_and_plain_agree() -> None:
-    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
-    run = subprocess.run(
-        [sys.executable, "-c", PLAIN_SCRIPT],
-        env=env,
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        check=True,
-    )
-    plain = np.array(json.loads(run.stdout))
+    plain = np.array(run_plain(PLAIN_SCRIPT))
     compiled = run_sequence()
     assert set(compiled[:, usbl.VALID]) == {0.0, 1.0} and compiled[:, usbl.OUTLIER].any()
     np.testing.assert_array_equal(plain, compiled)  # bit for bit, NaNs in the same places

@@ -105,6 +105,54 @@ def steer(
 
 
 @jit
+def record(
+    path: Path,
+    k: int,
+    x: np.ndarray,
+    u_cmd: np.ndarray,
+    s_target: float,
+    out_x: np.ndarray,
+    out_u: np.ndarray,
+    out_ref: np.ndarray,
+) -> None:
+    """Row k of the trace: the true state, the command applied from then, the target point."""
+    for i in range(STATE_SIZE):
+        out_x[k, i] = x[i]
+    for i in range(3):
+        out_u[k, i] = u_cmd[i]
+    if math.isnan(s_target):
+        out_ref[k, 0], out_ref[k, 1], out_ref[k, 2] = math.nan, math.nan, math.nan
+    else:
+        out_ref[k, 0], out_ref[k, 1], out_ref[k, 2] = path_point(path, s_target)
+
+
+@jit_inline
+def move(
+    m: VehicleModel,
+    ocean: Sea,
+    law: MissionLaw,
+    g: np.ndarray,
+    currents: np.ndarray,
+    x: np.ndarray,
+    u_cmd: np.ndarray,
+    k: int,
+    dt: float,
+    wave_steps: int,
+    work: np.ndarray,
+) -> bool:
+    """The truth's step k: water, one RK4 step of x in place (work[0] keeps the derivative
+    at its start), the dock's entry-plane test. True when the nose crossed it."""
+    t = k * dt
+    water0 = water(ocean, g, currents, x, k, dt, wave_steps)
+    water1 = water(ocean, g, currents, x, k + 1, dt, wave_steps)
+    if law.kind == DOCKING:
+        remember_nose(law, g, x)
+    rk4_step(m, ocean, t, x, u_cmd, water0, water1, dt, work)
+    x[5] = ssa(x[5])
+    return law.kind == DOCKING and entry_plane_crossing(law, g, t, dt, x)
+
+
+@jit
 def fly(
     m: VehicleModel,
     ocean: Sea,
@@ -129,7 +177,6 @@ def fly(
     u_cmd = np.zeros(3)
     work = np.zeros((5, STATE_SIZE))  # RK4 scratch
     for k in range(k_begin, k_end):
-        t = k * dt
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rotation_rows(x[3], x[4], x[5])
         v_ned = (
             r00 * x[6] + r01 * x[7] + r02 * x[8],
@@ -137,24 +184,8 @@ def fly(
             r20 * x[6] + r21 * x[7] + r22 * x[8],
         )
         s_target = steer(ap, path, law, g, pid, k, dt, x[0:6], v_ned, u_cmd)
-        moving = not math.isnan(s_target)
 
-        for i in range(STATE_SIZE):
-            out_x[k, i] = x[i]
-        for i in range(3):
-            out_u[k, i] = u_cmd[i]
-        if moving:
-            out_ref[k, 0], out_ref[k, 1], out_ref[k, 2] = path_point(path, s_target)
-        else:
-            for i in range(3):
-                out_ref[k, i] = math.nan
-
-        water0 = water(ocean, g, currents, x, k, dt, wave_steps)
-        water1 = water(ocean, g, currents, x, k + 1, dt, wave_steps)
-        if law.kind == DOCKING:
-            remember_nose(law, g, x)
-        rk4_step(m, ocean, t, x, u_cmd, water0, water1, dt, work)
-        x[5] = ssa(x[5])
-        if law.kind == DOCKING and entry_plane_crossing(law, g, t, dt, x):
+        record(path, k, x, u_cmd, s_target, out_x, out_u, out_ref)
+        if move(m, ocean, law, g, currents, x, u_cmd, k, dt, wave_steps, work):
             return k + 1
     return k_end

@@ -15,8 +15,7 @@ import numpy as np
 
 from uuvtwin.core._jit import jit
 from uuvtwin.core.control.autopilot import Autopilot
-from uuvtwin.core.control.guidance import Path, path_point
-from uuvtwin.core.control.pid import ssa
+from uuvtwin.core.control.guidance import Path
 from uuvtwin.core.environment.sea import Sea
 from uuvtwin.core.environment.seabed import Seabed
 from uuvtwin.core.geodesy import geodetic_to_ned, ned_to_geodetic
@@ -30,13 +29,10 @@ from uuvtwin.core.navigation.eskf import (
     predict,
 )
 from uuvtwin.core.navigation.modes import FINAL, MEDIUM_LONG, mode_for
-from uuvtwin.core.scenarios.loop import steer, water
+from uuvtwin.core.scenarios.loop import move, record, steer, water
 from uuvtwin.core.scenarios.mission import (
-    DOCKING,
     MissionLaw,
-    entry_plane_crossing,
     place_dock,
-    remember_nose,
 )
 from uuvtwin.core.sensors import depth as depth_sensor
 from uuvtwin.core.sensors import dvl as dvl_sensor
@@ -50,7 +46,6 @@ from uuvtwin.core.sensors.optics import OpticsParams
 from uuvtwin.core.vehicle.dynamics import (
     STATE_SIZE,
     VehicleModel,
-    rk4_step,
     rotation,
     state_derivative,
 )
@@ -171,32 +166,22 @@ def fly_navigated(
             return -(k + 1)
         v_est = estimate(nav, mem, eta_est)
         s_target = steer(ap, path, law, g, pid, k, dt, eta_est, v_est, u_cmd)
-        for i in range(STATE_SIZE):
-            out_x[k, i] = x[i]
-            x0[i] = x[i]
+        record(path, k, x, u_cmd, s_target, out_x, out_u, out_ref)
+        x0[:] = x
         for i in range(6):
             out_est[k, i] = eta_est[i]
         out_est[k, 6], out_est[k, 7], out_est[k, 8] = v_est
         for i in range(mem.P.shape[0]):
             out_est[k, 9 + i] = math.sqrt(mem.P[i, i])
         out_mode[k] = mode
-        for i in range(3):
-            out_u[k, i] = u_cmd[i]
-        if math.isnan(s_target):
-            out_ref[k, 0], out_ref[k, 1], out_ref[k, 2] = math.nan, math.nan, math.nan
-        else:
-            out_ref[k, 0], out_ref[k, 1], out_ref[k, 2] = path_point(path, s_target)
 
         # the truth: the dock sways, the vehicle moves
         pose = dock_pose(suite.dock, t, currents[k])
         place_dock(g, pose[0], pose[1], pose[2], pose[3])
-        water0 = water(ocean, g, currents, x, k, dt, wave_steps)
-        water1 = water(ocean, g, currents, x, k + 1, dt, wave_steps)
-        if law.kind == DOCKING:
-            remember_nose(law, g, x)
-        rk4_step(m, ocean, t, x, u_cmd, water0, water1, dt, work)
-        x[5] = ssa(x[5])
-        crossed = law.kind == DOCKING and entry_plane_crossing(law, g, t, dt, x)
+        crossed = move(m, ocean, law, g, currents, x, u_cmd, k, dt, wave_steps, work)
+        # the water as move() had it, for the derivative at the step's end (the IMU)
+        water0 = water(ocean, g, currents, x0, k, dt, wave_steps)
+        water1 = water(ocean, g, currents, x0, k + 1, dt, wave_steps)
         rate = (
             (water1[0] - water0[0]) / dt,
             (water1[1] - water0[1]) / dt,
