@@ -108,3 +108,34 @@ def test_summary_and_trace_carry_the_navigation():
     depth_then = np.interp(gps[:, 0], trace.t, trace.eta[:, 2])
     assert len(gps) == 30 and np.all(gps[depth_then > 0.5, 1] == 0.0)
     assert math.isclose(trace.sensors["depth"][1, 0] - trace.sensors["depth"][0, 0], 0.1)
+
+
+def test_a_dock_that_sways_onto_the_nose_between_steps_still_counts_the_crossing():
+    """Seed 30 once sailed through the dock uncounted: the dock moved onto the nose between
+    two steps, so no single step saw the nose go from behind the plane to past it."""
+    from uuvtwin.core.scenarios.mission import (
+        G_CROSSED,
+        entry_plane_crossing,
+        place_dock,
+        remember_nose,
+    )
+    from uuvtwin.core.scenarios.run import initial_state, plan
+
+    scenario = preset("docking")
+    law = plan(scenario, initial_state(scenario))[1]
+    heading = law.dock_heading
+    axis = np.array([math.cos(heading), math.sin(heading), 0.0])
+    g = np.zeros(GUIDANCE_STATE_SIZE)
+    x = np.zeros(15)
+    x[5] = heading
+    x[0:3] = law.dock_entry - (law.nose + 0.010) * axis  # nose 10 mm behind the plane
+    place_dock(g, *law.dock_entry, heading)
+    remember_nose(law, g, x)
+    x[0:3] += 0.005 * axis  # a step: still 5 mm behind
+    assert not entry_plane_crossing(law, g, 0.0, 0.02, x)
+    entry = law.dock_entry - 0.006 * axis  # the dock sways 6 mm toward the vehicle
+    place_dock(g, *entry, heading)
+    remember_nose(law, g, x)
+    x[0:3] += 0.030 * axis
+    assert entry_plane_crossing(law, g, 0.02, 0.02, x)
+    assert g[G_CROSSED] == 1.0

@@ -24,7 +24,8 @@ G_S, G_T0, G_CROSSED, G_T_CROSS, G_RADIAL, G_HEADING, G_CRAB, G_ATTACK = range(8
 G_NOSE, G_NOSE_N, G_PSI = 8, 9, 12  # nose: distance to the entry plane, NED (3), heading
 G_WAVE_K, G_WAVE_A, G_WAVE_B = 13, 14, 17  # orbital velocity samples: first step, two (3)
 G_ENTRY, G_DOCK_HEADING, G_AXIS = 20, 23, 24  # the dock now: entry (3), heading, cos/sin (2)
-GUIDANCE_STATE_SIZE = 26
+G_BEHIND = 26  # 1 when the nose ended the last step behind the entry plane
+GUIDANCE_STATE_SIZE = 27
 
 
 class MissionLaw(NamedTuple):
@@ -86,7 +87,11 @@ def remember_nose(law: MissionLaw, g: np.ndarray, x: np.ndarray) -> None:
     step's crossing test."""
     b = nose(law, x)
     g[G_NOSE_N], g[G_NOSE_N + 1], g[G_NOSE_N + 2] = b
-    g[G_NOSE] = plane_distance(g, b)
+    d = plane_distance(g, b)
+    if g[G_BEHIND] > 0.0 and d >= 0.0:
+        # the swaying dock came onto the nose between two steps: it crosses in this one
+        d = -1e-12
+    g[G_NOSE] = d
     g[G_PSI] = x[5]
 
 
@@ -99,6 +104,7 @@ def entry_plane_crossing(
     b = nose(law, x)
     d_old = g[G_NOSE]
     d_new = plane_distance(g, b)
+    g[G_BEHIND] = 1.0 if d_new < 0.0 else 0.0
     if not (d_old < 0.0 <= d_new):
         return False
     # Within one step (3 cm) the nose moves on a straight line to well under a millimetre.
