@@ -126,6 +126,9 @@ def record(
         out_ref[k, 0], out_ref[k, 1], out_ref[k, 2] = path_point(path, s_target)
 
 
+Vec3 = tuple[float, float, float]
+
+
 @jit_inline
 def move(
     m: VehicleModel,
@@ -139,9 +142,10 @@ def move(
     dt: float,
     wave_steps: int,
     work: np.ndarray,
-) -> bool:
+) -> tuple[bool, Vec3, Vec3]:
     """The truth's step k: water, one RK4 step of x in place (work[0] keeps the derivative
-    at its start), the dock's entry-plane test. True when the nose crossed it."""
+    at its start), the dock's entry-plane test. Returns whether the nose crossed it, the
+    water velocity at the step's end and its rate over the step (for the IMU's truth)."""
     t = k * dt
     water0 = water(ocean, g, currents, x, k, dt, wave_steps)
     water1 = water(ocean, g, currents, x, k + 1, dt, wave_steps)
@@ -149,7 +153,13 @@ def move(
         remember_nose(law, g, x)
     rk4_step(m, ocean, t, x, u_cmd, water0, water1, dt, work)
     x[5] = ssa(x[5])
-    return law.kind == DOCKING and entry_plane_crossing(law, g, t, dt, x)
+    crossed = law.kind == DOCKING and entry_plane_crossing(law, g, t, dt, x)
+    rate = (
+        (water1[0] - water0[0]) / dt,
+        (water1[1] - water0[1]) / dt,
+        (water1[2] - water0[2]) / dt,
+    )
+    return crossed, water1, rate
 
 
 @jit
@@ -186,6 +196,6 @@ def fly(
         s_target = steer(ap, path, law, g, pid, k, dt, x[0:6], v_ned, u_cmd)
 
         record(path, k, x, u_cmd, s_target, out_x, out_u, out_ref)
-        if move(m, ocean, law, g, currents, x, u_cmd, k, dt, wave_steps, work):
+        if move(m, ocean, law, g, currents, x, u_cmd, k, dt, wave_steps, work)[0]:
             return k + 1
     return k_end

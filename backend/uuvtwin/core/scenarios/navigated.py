@@ -29,7 +29,7 @@ from uuvtwin.core.navigation.eskf import (
     predict,
 )
 from uuvtwin.core.navigation.modes import FINAL, MEDIUM_LONG, mode_for
-from uuvtwin.core.scenarios.loop import move, record, steer, water
+from uuvtwin.core.scenarios.loop import move, record, steer
 from uuvtwin.core.scenarios.mission import (
     MissionLaw,
     place_dock,
@@ -178,15 +178,7 @@ def fly_navigated(
         # the truth: the dock sways, the vehicle moves
         pose = dock_pose(suite.dock, t, currents[k])
         place_dock(g, pose[0], pose[1], pose[2], pose[3])
-        crossed = move(m, ocean, law, g, currents, x, u_cmd, k, dt, wave_steps, work)
-        # the water as move() had it, for the derivative at the step's end (the IMU)
-        water0 = water(ocean, g, currents, x0, k, dt, wave_steps)
-        water1 = water(ocean, g, currents, x0, k + 1, dt, wave_steps)
-        rate = (
-            (water1[0] - water0[0]) / dt,
-            (water1[1] - water0[1]) / dt,
-            (water1[2] - water0[2]) / dt,
-        )
+        crossed, water1, rate = move(m, ocean, law, g, currents, x, u_cmd, k, dt, wave_steps, work)
         state_derivative(m, ocean, t + dt, x, u_cmd, water1, rate, end)
 
         # the IMU over the step, then the aiding sensors due at its end
