@@ -14,6 +14,7 @@ from uuvtwin.core.scenarios.mission import (
     G_ATTACK,
     G_CRAB,
     G_S,
+    G_SETPOINT,
     G_WAVE_A,
     G_WAVE_B,
     G_WAVE_K,
@@ -98,8 +99,11 @@ def steer(
         g[G_CRAB] = min(max(g[G_CRAB], -ap.max_crab), ap.max_crab)
         g[G_ATTACK] = min(max(g[G_ATTACK], -ap.max_attack), ap.max_attack)
     dn, de, dd = aim[0] - p[0], aim[1] - p[1], max(aim[2], ap.min_depth) - p[2]
-    e_heading = ssa(eta[5] + g[G_CRAB] - math.atan2(de, dn))
-    e_pitch = ssa(eta[4] - g[G_ATTACK] - math.atan2(-dd, math.hypot(dn, de)))
+    g[G_SETPOINT] = ssa(math.atan2(de, dn) - g[G_CRAB])
+    g[G_SETPOINT + 1] = math.atan2(-dd, math.hypot(dn, de)) + g[G_ATTACK]
+    g[G_SETPOINT + 2] = law.speed
+    e_heading = ssa(eta[5] - g[G_SETPOINT])
+    e_pitch = ssa(eta[4] - g[G_SETPOINT + 1])
     autopilot_step(ap, pid, e_distance, e_pitch, e_heading, law.speed, dt, k, u_cmd)
     return s_target
 
@@ -111,15 +115,18 @@ def record(
     x: np.ndarray,
     u_cmd: np.ndarray,
     s_target: float,
+    g: np.ndarray,
     out_x: np.ndarray,
     out_u: np.ndarray,
     out_ref: np.ndarray,
 ) -> None:
-    """Row k of the trace: the true state, the command applied from then, the target point."""
+    """Row k of the trace: the true state, the command applied from then, the target point
+    and the autopilot's setpoints (heading, pitch, speed)."""
     for i in range(STATE_SIZE):
         out_x[k, i] = x[i]
     for i in range(3):
         out_u[k, i] = u_cmd[i]
+        out_ref[k, 3 + i] = g[G_SETPOINT + i]
     if math.isnan(s_target):
         out_ref[k, 0], out_ref[k, 1], out_ref[k, 2] = math.nan, math.nan, math.nan
     else:
@@ -195,7 +202,7 @@ def fly(
         )
         s_target = steer(ap, path, law, g, pid, k, dt, x[0:6], v_ned, u_cmd)
 
-        record(path, k, x, u_cmd, s_target, out_x, out_u, out_ref)
+        record(path, k, x, u_cmd, s_target, g, out_x, out_u, out_ref)
         if move(m, ocean, law, g, currents, x, u_cmd, k, dt, wave_steps, work)[0]:
             return k + 1
     return k_end

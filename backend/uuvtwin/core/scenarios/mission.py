@@ -25,7 +25,8 @@ G_NOSE, G_NOSE_N, G_PSI = 8, 9, 12  # nose: distance to the entry plane, NED (3)
 G_WAVE_K, G_WAVE_A, G_WAVE_B = 13, 14, 17  # orbital velocity samples: first step, two (3)
 G_ENTRY, G_DOCK_HEADING, G_AXIS = 20, 23, 24  # the dock now: entry (3), heading, cos/sin (2)
 G_BEHIND = 26  # 1 when the nose ended the last step behind the entry plane
-GUIDANCE_STATE_SIZE = 27
+G_SETPOINT = 27  # what the autopilot steers to: heading, pitch (rad), speed (m/s)
+GUIDANCE_STATE_SIZE = 30
 
 
 class MissionLaw(NamedTuple):

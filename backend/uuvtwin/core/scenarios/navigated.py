@@ -166,7 +166,7 @@ def fly_navigated(
             return -(k + 1)
         v_est = estimate(nav, mem, eta_est)
         s_target = steer(ap, path, law, g, pid, k, dt, eta_est, v_est, u_cmd)
-        record(path, k, x, u_cmd, s_target, out_x, out_u, out_ref)
+        record(path, k, x, u_cmd, s_target, g, out_x, out_u, out_ref)
         x0[:] = x
         for i in range(6):
             out_est[k, i] = eta_est[i]

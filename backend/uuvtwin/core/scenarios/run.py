@@ -96,6 +96,9 @@ class Trace:
     actuators: np.ndarray
     u: np.ndarray
     desired: np.ndarray
+    """(N, 3) the target point on the path, NED (m)."""
+    setpoint: np.ndarray
+    """(N, 3) what the autopilot steers to: heading, pitch (rad), speed (m/s)."""
     current: np.ndarray
     path: np.ndarray
     estimate: np.ndarray
@@ -194,6 +197,8 @@ class Navigation:
     camera: CameraSettings
     camera_sigma: float
     camera_messages: list[np.ndarray]
+    images: list[tuple[np.ndarray, np.ndarray]] | None = None
+    """When a list: each camera message's (image, message), for a recorder to drain."""
 
 
 def _every(rate: float, dt: float) -> int:
@@ -283,28 +288,28 @@ def navigation_for(scenario: Scenario, prep: Prepared, seed: int) -> Navigation:
     )
 
 
-def camera_message(flight: "Flight", nav: Navigation) -> None:
-    """Render the camera's frame at step flight.k from the true pose, run the image
-    navigation and fuse its bearings (OpenCV: outside the compiled loop)."""
+def camera_view(flight: "Flight", nav: Navigation, rng: np.random.Generator) -> np.ndarray:
+    """The camera's image at step flight.k, rendered from the true pose. A watcher's view
+    passes its own generator, so watching never changes the run."""
     k, x, p = flight.k, flight.x, flight.prep
-    t = k * flight.dt
-    pose = dock_pose(nav.suite.dock, t, p.currents[k])
+    pose = dock_pose(nav.suite.dock, k * flight.dt, p.currents[k])
     light = np.array(light_position(nav.suite.dock, *pose))
     axis = np.array([-math.cos(pose[3]), -math.sin(pose[3]), 0.0])
     C = rotation(x[3], x[4], x[5])
     mount = np.array(nav.camera.mount_offset, dtype=float)
-    image = render(
-        x[0:3] + C @ mount,
-        C,
-        light,
-        axis,
-        float(x[2]),
-        nav.camera,
-        nav.suite.optics,
-        nav.camera_rng,
+    return render(
+        x[0:3] + C @ mount, C, light, axis, float(x[2]), nav.camera, nav.suite.optics, rng
     )
-    msg = image_navigation(image, nav.camera, t)
+
+
+def camera_message(flight: "Flight", nav: Navigation) -> None:
+    """Render the camera's frame at step flight.k, run the image navigation and fuse its
+    bearings (OpenCV: outside the compiled loop)."""
+    image = camera_view(flight, nav, nav.camera_rng)
+    msg = image_navigation(image, nav.camera, flight.k * flight.dt)
     nav.camera_messages.append(msg)
+    if nav.images is not None:
+        nav.images.append((image, msg))
     if msg[image_nav.VALID]:
         m = nav.mem
         fuse_bearings(
@@ -314,7 +319,7 @@ def camera_message(flight: "Flight", nav: Navigation) -> None:
             m.P,
             (float(msg[image_nav.BEARING_H]), float(msg[image_nav.BEARING_V])),
             nav.camera_sigma,
-            mount,
+            np.array(nav.camera.mount_offset, dtype=float),
             nav.nav.dock_light,
             m.work,
         )
@@ -358,7 +363,7 @@ def take_off(scenario: Scenario, prep: Prepared, seed: int) -> Flight:
         g=g,
         out_x=np.full((n + 1, STATE_SIZE), np.nan),
         out_u=np.full((n + 1, 3), np.nan),
-        out_ref=np.full((n + 1, 3), np.nan),
+        out_ref=np.full((n + 1, 6), np.nan),
         out_est=np.full((n + 1, 9 + 15), np.nan),
         out_mode=np.zeros(n + 1),
         navigation=navigation_for(scenario, prep, seed) if scenario.navigation.enabled else None,
@@ -452,6 +457,7 @@ def land(flight: Flight) -> Trace:
     k, p, g = flight.k, flight.prep, flight.g
     flight.out_x[k] = flight.x
     flight.out_u[k] = flight.out_u[k - 1]  # the last command still acts at the end
+    flight.out_ref[k, 3:6] = flight.out_ref[k - 1, 3:6]
     if flight.navigation is not None:
         mem = flight.navigation.mem
         v = estimate(flight.navigation.nav, mem, flight.out_est[k])
@@ -460,7 +466,7 @@ def land(flight: Flight) -> Trace:
         flight.out_mode[k] = flight.navigation.mem.status[S_MODE]
     s_target = target_distance(p.law, g, k * flight.dt, float(g[G_S]))
     if not math.isnan(s_target):
-        flight.out_ref[k] = path_point(p.path, s_target)
+        flight.out_ref[k, 0:3] = path_point(p.path, s_target)
     rows = k + 1
     return Trace(
         t=np.arange(rows) * flight.dt,
@@ -468,7 +474,8 @@ def land(flight: Flight) -> Trace:
         nu=flight.out_x[:rows, 6:12],
         actuators=flight.out_x[:rows, 12:15],
         u=flight.out_u[:rows],
-        desired=flight.out_ref[:rows],
+        desired=flight.out_ref[:rows, 0:3],
+        setpoint=flight.out_ref[:rows, 3:6],
         current=p.currents[:rows],
         path=sample_path(p.path, float(g[G_S]) + 50.0, 1.0),
         estimate=flight.out_est[:rows, 0:6],

@@ -1,0 +1,65 @@
+"""What may change while a flight is under way: the current's bounds and the autopilot.
+
+A change acts from the flight's next step on. The run stays a pure function of its inputs:
+(scenario, seed, and the list of changes with the step each acts from) reproduces it, because
+the current's random draws are the same ones, only bounded differently from that step.
+"""
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from uuvtwin.core.control.autopilot import AutopilotSettings, autopilot
+from uuvtwin.core.environment.current import CurrentProcess, CurrentSettings
+from uuvtwin.core.scenarios.models import Scenario
+from uuvtwin.core.scenarios.run import Flight, streams
+
+
+def currents_with_changes(
+    first: CurrentSettings,
+    changes: Sequence[tuple[int, CurrentSettings]],
+    seed: int,
+    dt: float,
+    n: int,
+) -> np.ndarray:
+    """(n, 3) the current at steps 0..n-1 when its settings change at the given steps
+    (ascending). With no changes this is exactly what :func:`run.prepare` draws."""
+    process = CurrentProcess(first, streams(seed)["current"])
+    out = np.empty((n, 3))
+    k = 0
+    for k_change, settings in [*changes, (n, None)]:
+        k_change = min(max(k_change, k), n)
+        out[k:k_change] = process.sample(dt, k_change - k)
+        if settings is not None:
+            process.update_settings(settings)
+        k = k_change
+    return out
+
+
+def change_current(
+    flight: Flight,
+    scenario: Scenario,
+    seed: int,
+    changes: Sequence[tuple[int, CurrentSettings]],
+) -> int:
+    """Redraw the current from the flight's next sample on, with every change so far
+    (the last one new); returns the step it acts from."""
+    currents = flight.prep.currents
+    k_from = changes[-1][0]
+    redrawn = currents_with_changes(
+        scenario.environment.current, changes, seed, flight.dt, currents.shape[0]
+    )
+    currents[k_from:] = redrawn[k_from:]
+    return k_from
+
+
+def change_autopilot(flight: Flight, scenario: Scenario, settings: AutopilotSettings) -> None:
+    """New rules, ranges and gains from the next step; the PID memory (integrals, last
+    errors, gains) carries on so the change is bumpless where the gains allow."""
+    flight.prep.autopilot = autopilot(settings, scenario.vehicle, scenario.dt)
+
+
+def next_sample(flight: Flight) -> int:
+    """The first current sample a change may alter between two calls of :func:`run.advance`:
+    sample k already ended the last step, so the water would jump if it changed."""
+    return flight.k + 1
