@@ -1,0 +1,1 @@
+"""Input and output: the wire protocol and the session recordings."""

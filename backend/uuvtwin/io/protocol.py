@@ -1,0 +1,302 @@
+"""The WebSocket protocol: every message a session sends to a browser, defined once.
+
+These pydantic models are the single source of the protocol. ``protocol/schema/*.json`` is
+their JSON Schema and ``frontend/src/protocol.ts`` the TypeScript types generated from that
+schema (``uuvtwin protocol export``); a test fails when either is stale, so the two sides
+cannot drift.
+
+Conventions as everywhere: NED world frame, FRD body frame, SI units, radians (latitude and
+longitude too), ``t`` in seconds since the session started, ``log_time`` in integer
+nanoseconds since the Unix epoch (``start_ns + round(t * 1e9)``, never a float).
+
+Text messages are JSON objects with a ``type``: ``hello``, ``frame``, ``event``, ``state``,
+``error``, ``pong``. Camera images are binary messages (see :class:`CameraHeader`).
+"""
+
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, JsonValue
+
+from uuvtwin.core.control.autopilot import AutopilotSettings
+from uuvtwin.core.environment.current import CurrentSettings
+
+Vec3 = tuple[float, float, float]
+SENSORS = ("ins", "dvl", "depth", "gps", "usbl", "camera", "photodetector")
+"""The sensors whose validity and age each frame reports, in display order."""
+SourceKind = Literal["simulated", "replay", "live"]
+SessionState = Literal["running", "paused", "finished", "failed"]
+
+
+class Message(BaseModel):
+    # On the wire every field is present, defaults included: the schema says so.
+    model_config = ConfigDict(extra="forbid", json_schema_serialization_defaults_required=True)
+
+
+class Pose(Message):
+    position: Vec3 = Field(description="m, NED")
+    attitude: Vec3 = Field(description="rad, roll phi, pitch theta, heading psi (Euler ZYX)")
+
+
+class SensorStatus(Message):
+    valid: bool = Field(description="the sensor's last message was valid")
+    age: float | None = Field(
+        description="s since the sensor's last valid message; null: never valid yet"
+    )
+    in_use: bool = Field(description="the navigation mode fuses this sensor")
+
+
+class Control(Message):
+    n: float = Field(description="rad/s, propeller speed")
+    delta_s: float = Field(description="rad, stern planes (positive: trailing edge down)")
+    delta_r: float = Field(description="rad, rudder (positive: trailing edge to port)")
+
+
+class Setpoint(Message):
+    heading: float | None = Field(description="rad, heading the autopilot steers to")
+    pitch: float | None = Field(description="rad, pitch the autopilot steers to")
+    speed: float | None = Field(description="m/s, speed of the mission's target point")
+
+
+class Frame(Message):
+    """The twin's state at one instant; the same for every source."""
+
+    type: Literal["frame"] = "frame"
+    t: float = Field(description="s since the session started")
+    log_time: int = Field(description="ns since the Unix epoch")
+    truth: Pose | None = Field(description="the vehicle's true pose; null for live telemetry")
+    estimate: Pose | None = Field(description="the navigation's pose; null without navigation")
+    velocity: tuple[float, float, float, float, float, float] = Field(
+        description="body velocity nu = [u, v, w] m/s and [p, q, r] rad/s (of the estimate "
+        "where it has one: u, v, w; else the truth)"
+    )
+    velocity_ned: Vec3 = Field(description="m/s, velocity over ground, NED")
+    speed: float = Field(description="m/s, speed over ground")
+    latitude: float = Field(description="rad, WGS84, of the pose the dials show")
+    longitude: float = Field(description="rad, WGS84, of the pose the dials show")
+    depth: float = Field(description="m, below the mean surface")
+    altitude: float | None = Field(description="m above the seabed (DVL); null: no bottom lock")
+    mode: int = Field(ge=0, le=4, description="navigation mode 1-4 (I-IV); 0: on the truth")
+    distance_to_dock: float | None = Field(description="m, estimated distance to the dock entry")
+    sensors: dict[str, SensorStatus] = Field(description=f"keyed by sensor: {', '.join(SENSORS)}")
+    control: Control = Field(description="the command U the autopilot gives")
+    actuators: Control = Field(description="the actuators' actual positions")
+    setpoint: Setpoint
+    current: Vec3 = Field(description="m/s, water velocity at the vehicle, NED")
+    dock: Pose | None = Field(description="the dock's entry now (it sways); null: no dock")
+    position_error: float | None = Field(description="m, |estimate - truth|; null without both")
+
+
+class Event(Message):
+    type: Literal["event"] = "event"
+    t: float = Field(description="s since the session started")
+    log_time: int = Field(description="ns since the Unix epoch")
+    kind: str = Field(
+        description="what happened: mode, docked, missed, parameters, control, finished, "
+        "recovered, error"
+    )
+    message: str = Field(description="one line for people")
+    data: dict[str, object] = Field(default_factory=dict, description="the event's details")
+
+
+class SessionInfo(Message):
+    """A session as the REST API lists it."""
+
+    id: str
+    name: str
+    source: SourceKind
+    scenario: str = Field(description="scenario preset or recording name")
+    seed: int | None
+    state: SessionState
+    speed: float = Field(description="time factor: simulated seconds per wall second")
+    t: float = Field(description="s, the session's time now")
+    duration: float | None = Field(description="s, length of the run or the recording")
+    outcome: str | None = Field(description="docked, missed, or null while undecided")
+    recovered: bool = Field(description="its recording was recovered after a crash")
+    created: float = Field(description="s since the Unix epoch")
+    recording: str | None = Field(description="name of the session's MCAP recording")
+
+
+class Seabed(Message):
+    north0: float = Field(description="m, north of node [0][0]")
+    east0: float = Field(description="m, east of node [0][0]")
+    cell_size: float = Field(description="m, between nodes (decimated for drawing)")
+    depth: list[list[float]] = Field(description="m, positive down, rows north, columns east")
+
+
+class Waves(Message):
+    """The Gerstner field the backend integrates; component (i, j): frequency i, direction j."""
+
+    amplitude: list[list[float]] = Field(description="m")
+    wavenumber: list[float] = Field(description="rad/m")
+    omega: list[float] = Field(description="rad/s")
+    direction: list[float] = Field(description="rad, toward, clockwise from north")
+    phase: list[list[float]] = Field(description="rad")
+
+
+class Fins(Message):
+    x: float = Field(description="m, body x of the fins' post")
+    span: float
+    chord: float
+    root_radius: float
+    max_angle: float = Field(description="rad")
+
+
+class Propeller(Message):
+    x: float = Field(description="m, body x")
+    diameter: float
+
+
+class VehicleGeometry(Message):
+    length: float = Field(description="m")
+    diameter: float = Field(description="m")
+    profile: list[tuple[float, float]] = Field(description="(body x m, radius m), nose first")
+    fins: Fins
+    propeller: Propeller
+
+
+class DockGeometry(Message):
+    pose: Pose = Field(description="surveyed entry pose; frames carry the swaying one")
+    funnel_radius: float = Field(description="m")
+    light_offset: float = Field(description="m along the axis into the dock")
+
+
+class Origin(Message):
+    latitude: float = Field(description="rad")
+    longitude: float = Field(description="rad")
+    height: float = Field(description="m above WGS84")
+
+
+class Hello(Message):
+    """The first message on every connection: everything the scene needs."""
+
+    type: Literal["hello"] = "hello"
+    session: SessionInfo
+    access: Literal["owner", "viewer"]
+    scenario: dict[str, object] = Field(description="the full scenario (see Scenario's schema)")
+    origin: Origin
+    start_ns: int = Field(description="log_time of t = 0")
+    frame_rate: float = Field(description="Hz, the decimated stream this client gets")
+    seabed: Seabed | None
+    dock: DockGeometry | None
+    vehicle: VehicleGeometry
+    waves: Waves | None
+    path: list[Vec3] = Field(description="m, NED, the planned path, sampled every metre")
+    mode_distances: tuple[float, float, float] = Field(
+        description="m, hand-over distances to modes II, III, IV"
+    )
+    events: list[Event] = Field(description="every event so far")
+
+
+class State(Message):
+    """Sent when the session's clock changes: pause, resume, speed, seek, restart, end."""
+
+    type: Literal["state"] = "state"
+    session: SessionInfo
+
+
+class Error(Message):
+    type: Literal["error"] = "error"
+    error: str
+    detail: str
+
+
+class Pong(Message):
+    type: Literal["pong"] = "pong"
+    id: int | str | None = None
+
+
+ServerMessage = Annotated[Hello | Frame | Event | State | Error | Pong, Field(discriminator="type")]
+
+
+class Subscribe(Message):
+    """Client to server: turn the binary camera stream on or off."""
+
+    type: Literal["subscribe"] = "subscribe"
+    camera: bool
+
+
+class Ping(Message):
+    type: Literal["ping"] = "ping"
+    id: int | str | None = None
+
+
+ClientMessage = Annotated[Subscribe | Ping, Field(discriminator="type")]
+
+
+class CameraHeader(Message):
+    """Binary camera message: 4-byte big-endian header length L, L bytes of this header as
+    UTF-8 JSON, then the JPEG. The header says where image navigation found the light."""
+
+    type: Literal["camera"] = "camera"
+    t: float
+    log_time: int
+    width: int
+    height: int
+    detected: bool = Field(description="image navigation found the light")
+    centroid: tuple[float, float] | None = Field(description="px, (column, row) of the light")
+    bearing: tuple[float, float] | None = Field(description="rad, horizontal and vertical")
+
+
+# REST bodies. The API validates with these and the front end types its calls with them.
+
+
+class CreateSession(Message):
+    scenario: str = Field("docking", description="preset name (GET /api/scenarios)")
+    seed: int = Field(1, ge=0, le=2**32 - 1)
+    overrides: dict[str, JsonValue] = Field(
+        default_factory=dict,
+        description="dotted setting path to value, e.g. environment.current.speed_max: 0.1 "
+        "or initial.position: [900, 900, 25]",
+    )
+    name: str | None = Field(None, max_length=80, description="shown in the session list")
+    public: bool = Field(False, description="anyone may watch without a token (read-only)")
+    speed: float = Field(1.0, ge=0.1, le=100.0, description="time factor to start with")
+
+
+class CreateReplay(Message):
+    name: str | None = Field(None, max_length=80)
+    public: bool = False
+
+
+class Created(Message):
+    """The tokens are shown once: the server keeps only their hashes."""
+
+    session: SessionInfo
+    owner_token: str = Field(description="may control the session; send as Bearer token")
+    share_token: str = Field(description="read-only; what a share link carries")
+    share_url: str = Field(description="path of the read-only link, /s/{share_token}")
+
+
+class ControlRequest(Message):
+    action: Literal["pause", "resume", "step", "speed", "restart", "seek"]
+    speed: float | None = Field(None, ge=0.1, le=100.0, description="for speed")
+    steps: int = Field(1, ge=1, le=10_000, description="for step: how many frames")
+    t: float | None = Field(None, ge=0.0, description="s, for seek (replay only)")
+
+
+class Parameters(Message):
+    """What may change while a simulated session runs; applied at the next control tick."""
+
+    current: CurrentSettings | None = None
+    autopilot: AutopilotSettings | None = None
+
+
+class Applied(Message):
+    t: float = Field(description="s, session time from which the change acts")
+    event: Event
+
+
+class RecordingInfo(Message):
+    name: str
+    size: int = Field(description="bytes")
+    duration: float | None = Field(description="s")
+    complete: bool = Field(description="has its index (false while being written)")
+    session: str | None = Field(description="the session that wrote it")
+    created: float = Field(description="s since the Unix epoch")
+
+
+class ErrorBody(Message):
+    """Every 4xx and 5xx answer of the REST API."""
+
+    error: str = Field(description="machine-readable kind, e.g. not_found")
+    detail: str = Field(description="what is wrong and where")
