@@ -1,6 +1,6 @@
-"""Command line: ``uuvtwin simulate`` runs a scenario headless.
-
-``uuvtwin scenario show NAME`` prints a preset."""
+"""Command line: ``uuvtwin serve`` runs the twin as a service; ``uuvtwin simulate`` runs a
+scenario headless; ``uuvtwin scenario show NAME`` prints a preset; ``uuvtwin protocol
+export`` writes the protocol's JSON Schema and TypeScript types."""
 
 import argparse
 import json
@@ -65,6 +65,41 @@ def cmd_scenario_show(args: argparse.Namespace) -> int:
     return 0
 
 
+REPO = Path(__file__).resolve().parents[2]
+"""The repository root (backend/uuvtwin/cli.py is two folders down)."""
+
+
+def cmd_serve(args: argparse.Namespace) -> int:
+    import uvicorn
+
+    from uuvtwin.api.app import create_app
+    from uuvtwin.logs import configure_logging
+    from uuvtwin.session.manager import Settings
+
+    configure_logging()
+    data = Path(args.data)
+    recordings = Path(args.recordings) if args.recordings else data / "recordings"
+    settings = Settings(
+        data=data,
+        recordings=recordings,
+        frame_rate=args.frame_rate,
+        demo=not args.no_demo,
+        max_upload=args.max_upload_mib * 2**20,
+    )
+    frontend = Path(args.frontend) if args.frontend else None
+    app = create_app(settings, frontend=frontend, origins=tuple(args.allow_origin or ()))
+    uvicorn.run(app, host=args.host, port=args.port, log_config=None, ws_ping_interval=20.0)
+    return 0
+
+
+def cmd_protocol_export(args: argparse.Namespace) -> int:
+    from uuvtwin.io.schema_export import export
+
+    for path in export(Path(args.root)):
+        print(path)
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     top = argparse.ArgumentParser(prog="uuvtwin", description=__doc__)
     sub = top.add_subparsers(dest="command", required=True)
@@ -89,6 +124,33 @@ def parser() -> argparse.ArgumentParser:
     show = scen_sub.add_parser("show", help="print a preset's full JSON (every setting)")
     show.add_argument("name", choices=sorted(PRESETS))
     show.set_defaults(func=cmd_scenario_show)
+    serve = sub.add_parser("serve", help="run the twin: API, WebSocket stream, front end")
+    serve.add_argument("--host", default="127.0.0.1", help="address to listen on (loopback)")
+    serve.add_argument("--port", type=int, default=8000)
+    serve.add_argument(
+        "--data",
+        default=str(REPO / "recordings"),
+        help="folder of the SQLite store (and of recordings/ unless --recordings)",
+    )
+    serve.add_argument("--recordings", help="folder of the MCAP recordings")
+    serve.add_argument(
+        "--frontend",
+        default=str(REPO / "frontend" / "dist"),
+        help="built front end to serve (frontend/dist)",
+    )
+    serve.add_argument("--frame-rate", type=float, default=20.0, help="Hz, clients' stream")
+    serve.add_argument("--max-upload-mib", type=int, default=512, help="largest upload, MiB")
+    serve.add_argument(
+        "--allow-origin", action="append", help="another page origin allowed to open streams"
+    )
+    serve.add_argument("--no-demo", action="store_true", help="no demo session on first start")
+    serve.set_defaults(func=cmd_serve)
+
+    proto = sub.add_parser("protocol", help="the wire protocol")
+    proto_sub = proto.add_subparsers(dest="action", required=True)
+    export = proto_sub.add_parser("export", help="write protocol/schema/*.json and protocol.ts")
+    export.add_argument("--root", default=str(REPO), help="repository root")
+    export.set_defaults(func=cmd_protocol_export)
     return top
 
 

@@ -1,0 +1,63 @@
+"""Every error the API gives is JSON ``{error, detail}`` with its 4xx (or 500) status."""
+
+from typing import Any
+
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
+from starlette.exceptions import HTTPException
+
+from uuvtwin.io.protocol import ErrorBody
+from uuvtwin.session.session import SessionError
+
+KINDS = {
+    400: "bad_request",
+    401: "unauthorized",
+    403: "forbidden",
+    404: "not_found",
+    405: "method_not_allowed",
+    409: "conflict",
+    413: "too_large",
+    415: "unsupported_media_type",
+    422: "invalid",
+}
+
+
+def error(status: int, kind: str, detail: str) -> JSONResponse:
+    return JSONResponse({"error": kind, "detail": detail}, status_code=status)
+
+
+def _where(loc: tuple[Any, ...] | list[Any]) -> str:
+    return ".".join(str(p) for p in loc)
+
+
+def install(app: FastAPI) -> None:
+    @app.exception_handler(SessionError)
+    async def session_error(_: Request, exc: SessionError) -> JSONResponse:
+        return error(exc.status, exc.kind, exc.detail)
+
+    @app.exception_handler(RequestValidationError)
+    async def invalid(_: Request, exc: RequestValidationError) -> JSONResponse:
+        problems = [f"{_where(e['loc'])}: {e['msg']}" for e in exc.errors()[:5]]
+        return error(422, "invalid", "; ".join(problems))
+
+    @app.exception_handler(HTTPException)
+    async def http_error(_: Request, exc: HTTPException) -> JSONResponse:
+        return error(exc.status_code, KINDS.get(exc.status_code, "error"), str(exc.detail))
+
+    @app.exception_handler(ValueError)
+    async def value_error(_: Request, exc: ValueError) -> JSONResponse:
+        return error(422, "invalid", str(exc))
+
+
+def responses(*statuses: int) -> dict[int | str, dict[str, Any]]:
+    """OpenAPI entries for the error statuses a route may give."""
+    text = {
+        401: "No token where the owner's is needed",
+        403: "A token that may not do this (e.g. a share token)",
+        404: "No such session or recording",
+        409: "Not possible in the session's state",
+        413: "Body over the size limit",
+        422: "Invalid body, parameter or setting; detail names it",
+    }
+    return {s: {"model": ErrorBody, "description": text.get(s, KINDS.get(s, ""))} for s in statuses}

@@ -1,0 +1,116 @@
+"""The SQLite store: one row per session, so sessions and their share links outlive a restart.
+
+Tokens are never stored, only their SHA-256: a copy of the database opens no session.
+"""
+
+import hashlib
+import sqlite3
+import threading
+from dataclasses import astuple, dataclass, fields
+from pathlib import Path
+
+SCHEMA = """
+CREATE TABLE IF NOT EXISTS sessions (
+    id TEXT PRIMARY KEY,
+    name TEXT NOT NULL,
+    source TEXT NOT NULL,
+    scenario TEXT NOT NULL,
+    scenario_json TEXT,
+    seed INTEGER,
+    public INTEGER NOT NULL,
+    owner_hash TEXT NOT NULL,
+    share_hash TEXT NOT NULL UNIQUE,
+    created REAL NOT NULL,
+    recording TEXT,
+    recovered INTEGER NOT NULL DEFAULT 0,
+    outcome TEXT
+)
+"""
+
+
+def token_hash(token: str) -> str:
+    return hashlib.sha256(token.encode()).hexdigest()
+
+
+@dataclass
+class SessionRow:
+    id: str
+    name: str
+    source: str
+    scenario: str
+    scenario_json: str | None
+    seed: int | None
+    public: bool
+    owner_hash: str
+    share_hash: str
+    created: float
+    recording: str | None = None
+    recovered: bool = False
+    outcome: str | None = None
+
+
+COLUMNS = tuple(f.name for f in fields(SessionRow))
+
+
+class Store:
+    """Thread-safe: one connection, one lock (writes are a few per session, not per frame)."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self._lock = threading.Lock()
+        self._db = sqlite3.connect(path, check_same_thread=False, isolation_level=None)
+        self._db.execute("PRAGMA journal_mode=WAL")
+        self._db.execute("PRAGMA synchronous=NORMAL")
+        self._db.execute(SCHEMA)
+
+    def add(self, row: SessionRow) -> None:
+        marks = ", ".join("?" * len(COLUMNS))
+        with self._lock:
+            self._db.execute(
+                f"INSERT INTO sessions ({', '.join(COLUMNS)}) VALUES ({marks})", astuple(row)
+            )
+
+    def update(self, id: str, **values: object) -> None:
+        unknown = set(values) - set(COLUMNS)
+        if unknown:
+            raise ValueError(f"no session column {', '.join(sorted(unknown))}")
+        assignments = ", ".join(f"{k} = ?" for k in values)
+        with self._lock:
+            self._db.execute(
+                f"UPDATE sessions SET {assignments} WHERE id = ?", (*values.values(), id)
+            )
+
+    def get(self, id: str) -> SessionRow | None:
+        return self._one("id", id)
+
+    def by_share_hash(self, share_hash: str) -> SessionRow | None:
+        return self._one("share_hash", share_hash)
+
+    def all(self) -> list[SessionRow]:
+        with self._lock:
+            rows = self._db.execute(
+                f"SELECT {', '.join(COLUMNS)} FROM sessions ORDER BY created"
+            ).fetchall()
+        return [self._row(r) for r in rows]
+
+    def delete(self, id: str) -> None:
+        with self._lock:
+            self._db.execute("DELETE FROM sessions WHERE id = ?", (id,))
+
+    def close(self) -> None:
+        with self._lock:
+            self._db.close()
+
+    def _one(self, column: str, value: str) -> SessionRow | None:
+        with self._lock:
+            r = self._db.execute(
+                f"SELECT {', '.join(COLUMNS)} FROM sessions WHERE {column} = ?", (value,)
+            ).fetchone()
+        return None if r is None else self._row(r)
+
+    @staticmethod
+    def _row(r: tuple[object, ...]) -> SessionRow:
+        row = SessionRow(*r)  # type: ignore[arg-type]
+        row.public = bool(row.public)
+        row.recovered = bool(row.recovered)
+        return row

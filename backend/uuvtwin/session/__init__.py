@@ -1,0 +1,1 @@
+"""Sessions: a source of frames, its clock, its recorder and its watchers."""

@@ -1,0 +1,467 @@
+"""A session: one source of frames, paced to real time × speed, recorded, and watched.
+
+One asyncio task per session runs the clock. The source's work (the compiled flight, the
+camera, reading a recording) and the recorder's writes go to a worker thread, one call at a
+time under the session's lock, so the event loop only ever fans out text that is ready.
+"""
+
+import asyncio
+import contextlib
+import logging
+import math
+import struct
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Protocol
+
+import orjson
+
+from uuvtwin.io.protocol import CameraHeader, ControlRequest, Event, Frame, Hello, Parameters
+from uuvtwin.io.recording import Recorder
+from uuvtwin.session.fanout import Watcher
+
+log = logging.getLogger("uuvtwin.session")
+
+MAX_BATCH_WALL = 1.0
+"""s of wall time a session may fall behind before its clock gives up catching up (at
+100× on a busy machine the flight may be slower than asked: the clock then runs as fast as
+the flight does instead of piling up work)."""
+TICK = 0.02
+"""s of wall time between the clock's ticks (the simulation's 50 Hz at 1×)."""
+IDLE_FLUSH = 0.5
+"""s: a paused or finished session's recorder is flushed this often (the crash window)."""
+
+
+class SessionError(Exception):
+    """A request the session cannot honour; ``kind`` becomes the API's error code."""
+
+    def __init__(self, kind: str, detail: str, status: int = 409) -> None:
+        super().__init__(detail)
+        self.kind = kind
+        self.detail = detail
+        self.status = status
+
+
+class Source(Protocol):
+    """What a session needs of its frames' origin: simulated, replayed or live."""
+
+    kind: str
+    dt: float
+    duration: float | None
+    finished: bool
+    outcome: str | None
+
+    @property
+    def t(self) -> float: ...
+
+    def begin(self) -> None: ...
+
+    def step(self, n: int) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]: ...
+
+    def camera(self) -> tuple[dict[str, Any], bytes] | None: ...
+
+    def camera_messages(self) -> list[tuple[dict[str, Any], bytes]]: ...
+
+    def scene(self) -> dict[str, Any]: ...
+
+
+@dataclass
+class Clock:
+    """Simulated time as a function of wall time: t = t0 + (wall - wall0) · speed."""
+
+    speed: float = 1.0
+    paused: bool = False
+    t0: float = 0.0
+    wall0: float = 0.0
+
+    def anchor(self, t: float) -> None:
+        self.t0, self.wall0 = t, time.monotonic()
+
+    def due(self) -> float:
+        return self.t0 + (time.monotonic() - self.wall0) * self.speed
+
+
+def camera_message(header: dict[str, Any], jpeg: bytes) -> bytes:
+    """The binary camera message: 4-byte big-endian header length, JSON header, JPEG."""
+    head = orjson.dumps(header)
+    return struct.pack(">I", len(head)) + head + jpeg
+
+
+def _dumps(message: dict[str, Any]) -> str:
+    # orjson: a frame in ~10 µs where json takes ~200; it writes NaN as null, which is what
+    # the nullable fields mean
+    return orjson.dumps(message).decode()
+
+
+class Session:
+    def __init__(
+        self,
+        id: str,
+        name: str,
+        source: Source,
+        *,
+        scenario_name: str,
+        seed: int | None,
+        public: bool,
+        created: float,
+        recordings: Path | None,
+        speed: float = 1.0,
+        recovered: bool = False,
+        capture_rate: float = 25.0,
+        on_change: Callable[["Session"], None] | None = None,
+    ) -> None:
+        self.id = id
+        self.name = name
+        self.source = source
+        self.scenario_name = scenario_name
+        self.seed = seed
+        self.public = public
+        self.created = created
+        self.recovered = recovered
+        self.capture_rate = capture_rate
+        self.failed: str | None = None
+        self.owner_hash = ""
+        self.share_hash = ""
+        """SHA-256 of the tokens (io.store.token_hash); the manager sets them."""
+        self.clock = Clock(speed=speed)
+        self.events: list[dict[str, Any]] = []
+        self.watchers: set[Watcher] = set()
+        self._recordings = recordings
+        self._run_count = 0
+        self.recording: str | None = None
+        self._recorder: Recorder | None = None
+        self._lock = asyncio.Lock()
+        self._changed = asyncio.Event()
+        self._task: asyncio.Task[None] | None = None
+        self._scene: dict[str, Any] | None = None
+        self._last_capture = -math.inf
+        self._on_change = on_change
+        self.start_ns = time.time_ns()
+
+    # --- life ----------------------------------------------------------------------------
+
+    async def start(self) -> None:
+        async with self._lock:
+            await asyncio.to_thread(self._open_run)
+        self.clock.anchor(self.source.t)
+        self._task = asyncio.create_task(self._run(), name=f"session {self.id}")
+
+    async def stop(self) -> None:
+        if self._task is not None:
+            self._task.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await self._task
+        async with self._lock:
+            await asyncio.to_thread(self._close_recorder)
+        for w in list(self.watchers):
+            w.close()
+
+    def _open_run(self) -> None:
+        """Start a recording for the source's run (simulated sources only: a replay is one)."""
+        self._scene = self.source.scene()
+        recorded = getattr(self.source, "recorded_events", None)
+        if recorded is not None:
+            self.events = list(recorded())
+            self.start_ns = self._scene_start_ns()
+            return
+        self.start_ns = time.time_ns()
+        if self._recordings is None:
+            return
+        self._run_count += 1
+        suffix = "" if self._run_count == 1 else f"-run{self._run_count}"
+        name = f"{self.id}{suffix}.mcap"
+        self._recorder = Recorder(self._recordings / name, self.start_ns)
+        self.recording = name
+        self._recorder.write_hello(Hello.model_validate(self.hello("owner", 20.0)))
+
+    def _scene_start_ns(self) -> int:
+        start = getattr(self.source, "start_ns", None)
+        return int(start) if start is not None else time.time_ns()
+
+    def _close_recorder(self) -> None:
+        if self._recorder is not None:
+            self._recorder.close()
+            self._recorder = None
+
+    @property
+    def state(self) -> str:
+        if self.failed:
+            return "failed"
+        if self.source.finished:
+            return "finished"
+        return "paused" if self.clock.paused else "running"
+
+    def info(self) -> dict[str, Any]:
+        return {
+            "id": self.id,
+            "name": self.name,
+            "source": self.source.kind,
+            "scenario": self.scenario_name,
+            "seed": self.seed,
+            "state": self.state,
+            "speed": self.clock.speed,
+            "t": self.source.t,
+            "duration": self.source.duration,
+            "outcome": self.source.outcome,
+            "recovered": self.recovered,
+            "created": self.created,
+            "recording": self.recording,
+        }
+
+    def hello(self, access: str, rate: float) -> dict[str, Any]:
+        assert self._scene is not None
+        return {
+            "type": "hello",
+            "session": self.info(),
+            "access": access,
+            **self._scene,
+            "start_ns": self.start_ns,
+            "frame_rate": rate,
+            "events": self.events,
+        }
+
+    # --- the clock -------------------------------------------------------------------------
+
+    async def _run(self) -> None:
+        try:
+            while True:
+                if self.clock.paused or self.source.finished:
+                    self._changed.clear()
+                    with contextlib.suppress(TimeoutError):
+                        await asyncio.wait_for(self._changed.wait(), IDLE_FLUSH)
+                    if self._recorder is not None:
+                        await asyncio.to_thread(self._recorder.flush)
+                    continue
+                tick_end = time.monotonic() + TICK
+                n = self._steps_due()
+                if n > 0:
+                    await self._advance(n)
+                self._changed.clear()
+                with contextlib.suppress(TimeoutError):
+                    await asyncio.wait_for(
+                        self._changed.wait(), max(0.0, tick_end - time.monotonic())
+                    )
+        except asyncio.CancelledError:
+            raise
+        except Exception as exc:
+            self.failed = f"{type(exc).__name__}: {exc}"
+            log.exception("session failed", extra={"session": self.id})
+            self._publish_event({"t": self.source.t, "kind": "error", "message": self.failed})
+            self._publish_state()
+
+    def _steps_due(self) -> int:
+        src = self.source
+        behind = self.clock.due() - src.t
+        most = max(1, math.ceil(MAX_BATCH_WALL * self.clock.speed / src.dt))
+        n = math.floor(behind / src.dt + 1e-9)
+        if n > most:
+            # the flight cannot keep up: run as fast as it can from here
+            self.clock.anchor(src.t)
+            n = most
+        return n
+
+    async def _advance(self, n: int, force_last: bool = False) -> None:
+        async with self._lock:
+            want_camera = any(w.camera for w in self.watchers)
+            result = await asyncio.to_thread(self._work, n, want_camera)
+        frames, events, images = result
+        for t, text in frames:
+            for w in self.watchers:
+                w.offer_frame(t, text)
+        if force_last and frames:
+            t, text = frames[-1]
+            for w in self.watchers:
+                if not w.frames or w.frames[-1] is not text:
+                    w.frames.append(text)
+                    w.wake.set()
+        for event in events:
+            self._publish_event(event, record=False)
+        for message in images:
+            for w in self.watchers:
+                if w.camera:
+                    w.offer_image(message)
+        if self.source.finished:
+            async with self._lock:
+                await asyncio.to_thread(self._close_recorder)
+            self._publish_state()
+
+    def _work(
+        self, n: int, want_camera: bool
+    ) -> tuple[list[tuple[float, str]], list[dict[str, Any]], list[bytes]]:
+        """In the worker thread: step the source, stamp and record what it made."""
+        src = self.source
+        frames, events = src.step(n)
+        texts = []
+        for frame in frames:
+            frame["log_time"] = self._ns(frame["t"])
+            if self._recorder is not None:
+                self._recorder.write_frame(Frame.model_validate(frame))
+            texts.append((frame["t"], _dumps(frame)))
+        for event in events:
+            self._stamp(event)
+            if self._recorder is not None:
+                self._recorder.write_event(Event.model_validate(event))
+        if self._recorder is not None:
+            for header, jpeg in src.camera_messages():
+                header["log_time"] = self._ns(header["t"])
+                self._recorder.write_camera(CameraHeader.model_validate(header), jpeg)
+        images = []
+        if want_camera and src.t - self._last_capture >= 1.0 / self.capture_rate - 1e-9:
+            shot = src.camera()
+            if shot is not None:
+                header, jpeg = shot
+                header["log_time"] = self._ns(header["t"])
+                images.append(camera_message(header, jpeg))
+                self._last_capture = src.t
+        return texts, events, images
+
+    def _ns(self, t: float) -> int:
+        return self.start_ns + round(t * 1e9)
+
+    def _stamp(self, event: dict[str, Any]) -> dict[str, Any]:
+        event.setdefault("type", "event")
+        event.setdefault("data", {})
+        event["log_time"] = self._ns(event["t"])
+        return event
+
+    # --- fan-out ---------------------------------------------------------------------------
+
+    def _publish_event(self, event: dict[str, Any], record: bool = True) -> None:
+        """Every event reaches every watcher and the list a new watcher's hello carries."""
+        self._stamp(event)
+        if record and self._recorder is not None:
+            self._recorder.write_event(Event.model_validate(event))
+        self.events.append(event)
+        text = _dumps(event)
+        for w in self.watchers:
+            w.send(text)
+        if self._on_change is not None:
+            self._on_change(self)
+
+    def _publish_state(self) -> None:
+        text = _dumps({"type": "state", "session": self.info()})
+        for w in self.watchers:
+            w.send(text)
+        if self._on_change is not None:
+            self._on_change(self)
+
+    def watch(self, access: str, rate: float, t: float | None = None) -> Watcher:
+        """A new watcher, its hello already queued."""
+        w = Watcher(rate=rate, access=access, next_t=self.source.t)
+        w.send(_dumps(self.hello(access, rate)))
+        self.watchers.add(w)
+        return w
+
+    async def show(self, w: Watcher, t: float) -> None:
+        """Start a watcher at time t of a recording (a share link's ?t=): it sees the frame
+        there until the session's own clock moves on."""
+        at = getattr(self.source, "recording", None)
+        if at is None:
+            return
+        frame = await asyncio.to_thread(at.frame_at, t)
+        if frame is not None:
+            w.frames.append(_dumps(frame.model_dump(mode="json")))
+            w.wake.set()
+
+    def unwatch(self, w: Watcher) -> None:
+        self.watchers.discard(w)
+        w.close()
+
+    # --- controls --------------------------------------------------------------------------
+
+    async def control(self, req: ControlRequest) -> None:
+        action = req.action
+        if self.failed and action != "restart":
+            raise SessionError("session_failed", f"session {self.id} failed: {self.failed}")
+        if action == "pause":
+            self.clock.paused = True
+        elif action == "resume":
+            if self.source.finished:
+                raise SessionError("finished", "the run has ended: restart it (or seek)")
+            self.clock.paused = False
+            self.clock.anchor(self.source.t)
+        elif action == "speed":
+            if req.speed is None:
+                raise SessionError("missing_speed", "speed: give a time factor 0.1-100", 422)
+            self.clock.speed = req.speed
+            self.clock.anchor(self.source.t)
+        elif action == "step":
+            if not self.clock.paused:
+                raise SessionError("not_paused", "pause the session before stepping it")
+            if self.source.finished:
+                raise SessionError("finished", "the run has ended: nothing left to step")
+            await self._advance(req.steps, force_last=True)
+        elif action == "restart":
+            await self._restart()
+        elif action == "seek":
+            await self._seek(req.t)
+        self._publish_control(req)
+
+    def _publish_control(self, req: ControlRequest) -> None:
+        detail: dict[str, object] = {"action": req.action}
+        if req.action == "speed":
+            detail["speed"] = req.speed
+        if req.action == "seek":
+            detail["t"] = req.t
+        words = {"speed": f"speed {req.speed:g}×" if req.speed else "speed", "seek": "seek"}
+        message = words.get(req.action, req.action)
+        if req.action == "seek" and req.t is not None:
+            message = f"seek to {req.t:.2f} s"
+        self._publish_event(
+            {"t": self.source.t, "kind": "control", "message": message, "data": detail}
+        )
+        self._publish_state()
+        self._changed.set()
+
+    async def _restart(self) -> None:
+        async with self._lock:
+            await asyncio.to_thread(self._close_recorder)
+            await asyncio.to_thread(self.source.begin)
+            self.failed = None
+            self.events = []
+            self._last_capture = -math.inf
+            await asyncio.to_thread(self._open_run)
+        self.clock.anchor(0.0)
+        for w in self.watchers:
+            w.rewind(0.0)
+            w.send(_dumps(self.hello(w.access, w.rate)))
+
+    async def _seek(self, t: float | None) -> None:
+        seek = getattr(self.source, "seek", None)
+        if seek is None:
+            raise SessionError("not_seekable", f"a {self.source.kind} session cannot seek")
+        if t is None:
+            raise SessionError("missing_t", "seek: give t, the time in seconds to go to", 422)
+        async with self._lock:
+            frame = await asyncio.to_thread(seek, t)
+        self.clock.anchor(self.source.t)
+        for w in self.watchers:
+            w.rewind(self.source.t)
+        if frame is not None:
+            text = _dumps(frame)
+            for w in self.watchers:
+                w.frames.append(text)
+                w.wake.set()
+
+    async def apply(self, parameters: Parameters) -> dict[str, Any]:
+        """Change the current's bounds or the autopilot from the next control tick."""
+        apply = getattr(self.source, "apply", None)
+        if apply is None:
+            raise SessionError(
+                "not_tunable", f"a {self.source.kind} session has no parameters to change"
+            )
+        if parameters.current is None and parameters.autopilot is None:
+            raise SessionError("empty", "parameters: give current and/or autopilot", 422)
+        async with self._lock:
+            t = await asyncio.to_thread(apply, parameters)
+        changed = [k for k in ("current", "autopilot") if getattr(parameters, k) is not None]
+        event = {
+            "t": t,
+            "kind": "parameters",
+            "message": f"{' and '.join(changed)} changed from {t:.2f} s",
+            "data": parameters.model_dump(mode="json", exclude_none=True),
+        }
+        self._publish_event(event)
+        return event

@@ -1,0 +1,393 @@
+"""The simulated source (the paper's Mode 1): the core's flight, stepped a few frames at a
+time, each trace row turned into a protocol frame.
+
+Synchronous on purpose: the session runs :meth:`SimulatedSource.step` in a worker thread so
+the event loop never waits for the compiled kernels or OpenCV.
+"""
+
+import math
+from typing import Any
+
+import cv2
+import numpy as np
+
+from uuvtwin.core.control.guidance import Path
+from uuvtwin.core.environment.waves import wave_field_dict
+from uuvtwin.core.geodesy import DEFAULT_ORIGIN, ned_to_geodetic
+from uuvtwin.core.navigation.modes import FINAL, MEDIUM_LONG, MEDIUM_SHORT, NAMES
+from uuvtwin.core.scenarios.mission import DOCKING
+from uuvtwin.core.scenarios.models import Scenario
+from uuvtwin.core.scenarios.navigated import S_EVENTS
+from uuvtwin.core.scenarios.retune import change_autopilot, change_current, next_sample
+from uuvtwin.core.scenarios.run import (
+    Flight,
+    Prepared,
+    advance,
+    camera_view,
+    land,
+    navigation_summary,
+    prepare,
+    sample_path,
+    summarise,
+    take_off,
+)
+from uuvtwin.core.sensors import depth as depth_sensor
+from uuvtwin.core.sensors import dvl as dvl_sensor
+from uuvtwin.core.sensors import gps as gps_sensor
+from uuvtwin.core.sensors import image_nav
+from uuvtwin.core.sensors import photodetector as photo_sensor
+from uuvtwin.core.sensors import usbl as usbl_sensor
+from uuvtwin.core.sensors.dock import dock_pose
+from uuvtwin.core.sensors.image_nav import image_navigation
+from uuvtwin.core.vehicle.dynamics import rotation
+from uuvtwin.core.vehicle.hull import hull_geometry
+from uuvtwin.io.protocol import SENSORS, Parameters
+
+SEABED_NODES = 129
+"""Largest seabed grid side sent to the scene (decimated): 129² nodes draw fast in WebGL."""
+PATH_POINTS = 2000
+JPEG_QUALITY = 80
+
+
+def _pose(eta: np.ndarray) -> dict[str, Any]:
+    return {
+        "position": [float(eta[0]), float(eta[1]), float(eta[2])],
+        "attitude": [float(eta[3]), float(eta[4]), float(eta[5])],
+    }
+
+
+def _control(u: np.ndarray) -> dict[str, float]:
+    return {"n": float(u[0]), "delta_s": float(u[1]), "delta_r": float(u[2])}
+
+
+def _finite(value: float) -> float | None:
+    return float(value) if math.isfinite(value) else None
+
+
+def in_use(mode: int) -> set[str]:
+    """The sensors a navigation mode fuses (Fig. 7); on the truth (0) none."""
+    if mode == 0:
+        return set()
+    used = {"ins", "dvl", "depth", "gps"}
+    if mode >= MEDIUM_LONG:
+        used.add("usbl")
+    if mode >= MEDIUM_SHORT:
+        used.add("camera")
+    if mode >= FINAL:
+        used.add("photodetector")
+    return used
+
+
+def camera_jpeg(image: np.ndarray, msg: np.ndarray) -> tuple[dict[str, Any], bytes]:
+    """A camera image as JPEG, with the header of its binary message (protocol.CameraHeader)
+    but for log_time, which the session adds."""
+    ok, jpeg = cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, JPEG_QUALITY])
+    if not ok:
+        raise RuntimeError("OpenCV could not encode the camera image as JPEG")
+    detected = bool(msg[image_nav.VALID])
+    header = {
+        "type": "camera",
+        "t": float(msg[image_nav.T]),
+        "width": int(image.shape[1]),
+        "height": int(image.shape[0]),
+        "detected": detected,
+        "centroid": [float(msg[image_nav.U]), float(msg[image_nav.V])] if detected else None,
+        "bearing": (
+            [float(msg[image_nav.BEARING_H]), float(msg[image_nav.BEARING_V])] if detected else None
+        ),
+    }
+    return header, jpeg.tobytes()
+
+
+class SensorClock:
+    """Validity and age of one sensor's messages as the frames walk forward in time."""
+
+    def __init__(self) -> None:
+        self.valid = False
+        self.last_valid: float | None = None
+
+    def seen(self, t: float, valid: bool) -> None:
+        self.valid = valid
+        if valid:
+            self.last_valid = t
+
+    def status(self, t: float, used: bool) -> dict[str, Any]:
+        age = None if self.last_valid is None else max(0.0, t - self.last_valid)
+        return {"valid": self.valid, "age": age, "in_use": used}
+
+
+class SimulatedSource:
+    kind = "simulated"
+
+    def __init__(self, scenario: Scenario, seed: int) -> None:
+        self.scenario = scenario
+        self.seed = seed
+        self.dt = scenario.dt
+        self.duration: float | None = scenario.duration
+        self._view_rng = np.random.default_rng([seed, 0x5EE])
+        self.begin()
+
+    # --- the run -----------------------------------------------------------------------
+
+    def begin(self) -> None:
+        """(Re)start at t = 0 with the scenario's own settings."""
+        self.prep: Prepared = prepare(self.scenario, self.seed)
+        self.flight: Flight = take_off(self.scenario, self.prep, self.seed)
+        self.n_steps = self.flight.out_x.shape[0] - 1
+        self.finished = False
+        self.outcome: str | None = None
+        self.summary: dict[str, Any] | None = None
+        self.parameters = Parameters(
+            current=self.scenario.environment.current, autopilot=self.scenario.autopilot
+        )
+        self._current_changes: list[tuple[int, Any]] = []
+        self._row = 0
+        self._events_seen = 0
+        self._camera_seen = 0
+        self._clocks = {name: SensorClock() for name in SENSORS}
+        self._log_rows = {name: 0 for name in ("dvl", "depth", "gps", "usbl", "photodetector")}
+        self._altitude: float | None = None
+        if self.flight.navigation is not None:
+            self.flight.navigation.images = []
+
+    @property
+    def t(self) -> float:
+        return self._row * self.dt
+
+    def step(self, n: int) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+        """Fly n more steps; the frames (one per step) and the events they brought."""
+        if self.finished or n <= 0:
+            return [], []
+        f = self.flight
+        going = advance(f, min(self.n_steps, f.k + n))
+        events = self._mode_events()
+        ended = not going or f.k >= self.n_steps
+        if ended:
+            trace = land(f)
+            wall = 0.0
+            self.summary = summarise(self.scenario, self.seed, trace, f.g, wall)
+            self.summary.update(navigation_summary(f, trace))
+            self.summary.pop("wall_time_s", None)
+            self.summary.pop("real_time_factor", None)
+        frames = [self._frame(k) for k in range(self._row, f.k + (1 if ended else 0))]
+        self._row = f.k + (1 if ended else 0)
+        if ended:
+            self.finished = True
+            events.append(self._end_event())
+        return frames, events
+
+    def _mode_events(self) -> list[dict[str, Any]]:
+        nav = self.flight.navigation
+        if nav is None:
+            return []
+        count = int(nav.mem.status[S_EVENTS])
+        out = []
+        for t, mode, distance in nav.mem.events[self._events_seen : count]:
+            name = NAMES[int(mode)]
+            out.append(
+                {
+                    "t": float(t),
+                    "kind": "mode",
+                    "message": f"navigation mode {name} at {distance:.1f} m from the dock",
+                    "data": {"mode": int(mode), "name": name, "distance": float(distance)},
+                }
+            )
+        self._events_seen = count
+        return out
+
+    def _end_event(self) -> dict[str, Any]:
+        s = self.summary or {}
+        docked = s.get("docked")
+        if docked is None:
+            self.outcome = None
+            message = f"run ended at {s.get('sim_time_s', self.t):.1f} s"
+            kind = "finished"
+        elif docked:
+            self.outcome = "docked"
+            kind = "docked"
+            message = (
+                f"docked at {s['time_to_dock_s']:.1f} s, radial error "
+                f"{s['terminal_radial_error_m']:.3f} m"
+            )
+        else:
+            self.outcome = "missed"
+            kind = "missed"
+            radial = s.get("terminal_radial_error_m")
+            message = "missed the dock" + (f" by {radial:.3f} m" if radial is not None else "")
+        return {"t": self.t, "kind": kind, "message": message, "data": s}
+
+    # --- frames ------------------------------------------------------------------------
+
+    def _sensor_rows(self, k: int) -> None:
+        """Bring each sensor's clock up to step k from its message log."""
+        nav = self.flight.navigation
+        if nav is None:
+            return
+        t = k * self.dt
+        m, s = nav.mem, nav.suite
+        logs = {
+            "dvl": (m.log_dvl, s.every_dvl, dvl_sensor.VALID),
+            "depth": (m.log_depth, s.every_depth, depth_sensor.VALID),
+            "gps": (m.log_gps, s.every_gps, gps_sensor.VALID),
+            "usbl": (m.log_usbl, s.every_usbl, usbl_sensor.VALID),
+            "photodetector": (m.log_photodetector, s.every_photodetector, photo_sensor.VALID),
+        }
+        for name, (log, every, valid) in logs.items():
+            last = min(k // every, log.shape[0] - 1)
+            row = self._log_rows[name]
+            while row <= last:
+                msg = log[row]
+                if math.isfinite(msg[0]) and msg[0] <= t:
+                    self._clocks[name].seen(float(msg[0]), bool(msg[valid]))
+                    if name == "dvl":
+                        self._altitude = (
+                            float(msg[dvl_sensor.ALTITUDE])
+                            if msg[valid] and math.isfinite(msg[dvl_sensor.ALTITUDE])
+                            else None
+                        )
+                row += 1
+            self._log_rows[name] = row
+        messages = nav.camera_messages
+        while self._camera_seen < len(messages) and messages[self._camera_seen][0] <= t:
+            msg = messages[self._camera_seen]
+            self._clocks["camera"].seen(float(msg[0]), bool(msg[image_nav.VALID]))
+            self._camera_seen += 1
+        self._clocks["ins"].seen(t, True)
+
+    def _frame(self, k: int) -> dict[str, Any]:
+        f, p = self.flight, self.prep
+        t = k * self.dt
+        x = f.out_x[k]
+        est = f.out_est[k]
+        navigated = f.navigation is not None
+        mode = int(f.out_mode[k]) if navigated else 0
+        self._sensor_rows(k)
+        C_true = rotation(x[3], x[4], x[5])
+        v_true = C_true @ x[6:9]
+        if navigated:
+            shown, v_ned = est[0:6], est[6:9]
+            nu = np.concatenate([rotation(est[3], est[4], est[5]).T @ v_ned, x[9:12]])
+        else:
+            shown, v_ned, nu = x[0:6], v_true, x[6:12]
+        lat, lon, _ = ned_to_geodetic(DEFAULT_ORIGIN, shown[0], shown[1], shown[2])
+        law = p.law
+        if law.kind == DOCKING:
+            if navigated:
+                assert f.navigation is not None
+                pose = dock_pose(f.navigation.suite.dock, t, p.currents[k])
+            else:
+                e = law.dock_entry
+                pose = (e[0], e[1], e[2], law.dock_heading)
+            dock = {"position": [pose[0], pose[1], pose[2]], "attitude": [0.0, 0.0, pose[3]]}
+            distance = float(np.linalg.norm(shown[0:3] - law.dock_entry))
+        else:
+            dock, distance = None, None
+        used = in_use(mode)
+        setpoint = f.out_ref[k, 3:6]
+        return {
+            "type": "frame",
+            "t": t,
+            "truth": _pose(x[0:6]),
+            "estimate": _pose(est[0:6]) if navigated else None,
+            "velocity": [float(v) for v in nu],
+            "velocity_ned": [float(v) for v in v_ned],
+            "speed": float(np.linalg.norm(v_ned)),
+            "latitude": lat,
+            "longitude": lon,
+            "depth": float(shown[2]),
+            "altitude": self._altitude if navigated else None,
+            "mode": mode,
+            "distance_to_dock": distance,
+            "sensors": {name: self._clocks[name].status(t, name in used) for name in SENSORS},
+            "control": _control(f.out_u[k]),
+            "actuators": _control(x[12:15]),
+            "setpoint": {
+                "heading": _finite(setpoint[0]),
+                "pitch": _finite(setpoint[1]),
+                "speed": _finite(setpoint[2]),
+            },
+            "current": [float(v) for v in p.currents[k]],
+            "dock": dock,
+            "position_error": (float(np.linalg.norm(est[0:3] - x[0:3])) if navigated else None),
+        }
+
+    # --- changes while running ---------------------------------------------------------
+
+    def apply(self, parameters: Parameters) -> float:
+        """Apply new current bounds and/or autopilot settings from the next step; returns
+        the time they act from."""
+        k = next_sample(self.flight)
+        if parameters.current is not None:
+            self._current_changes.append((k, parameters.current))
+            change_current(self.flight, self.scenario, self.seed, self._current_changes)
+            self.parameters = self.parameters.model_copy(update={"current": parameters.current})
+        if parameters.autopilot is not None:
+            change_autopilot(self.flight, self.scenario, parameters.autopilot)
+            self.parameters = self.parameters.model_copy(update={"autopilot": parameters.autopilot})
+        return k * self.dt
+
+    # --- the camera for watchers ------------------------------------------------------
+
+    def camera(self) -> tuple[dict[str, Any], bytes] | None:
+        """The camera's view now, as JPEG, with what image navigation finds in it; None when
+        the vehicle has no camera (flights on the truth)."""
+        nav = self.flight.navigation
+        if nav is None:
+            return None
+        image = camera_view(self.flight, nav, self._view_rng)
+        return camera_jpeg(image, image_navigation(image, nav.camera, self.flight.k * self.dt))
+
+    def camera_messages(self) -> list[tuple[dict[str, Any], bytes]]:
+        """The images the navigation used since the last call (10 Hz in modes III and IV)."""
+        nav = self.flight.navigation
+        if nav is None or not nav.images:
+            return []
+        out = [camera_jpeg(image, msg) for image, msg in nav.images]
+        nav.images.clear()
+        return out
+
+    # --- what the scene needs ---------------------------------------------------------
+
+    def scene(self) -> dict[str, Any]:
+        sc, p = self.scenario, self.prep
+        bed = p.seabed
+        step = max(1, math.ceil(max(bed.depth.shape) / SEABED_NODES))
+        waves = p.ocean.waves
+        dock = None
+        if p.law.kind == DOCKING:
+            e = p.law.dock_entry
+            dock = {
+                "pose": {
+                    "position": [float(e[0]), float(e[1]), float(e[2])],
+                    "attitude": [0.0, 0.0, float(p.law.dock_heading)],
+                },
+                "funnel_radius": sc.environment.dock.funnel_radius,
+                "light_offset": sc.environment.dock.light_offset,
+            }
+        modes = sc.navigation.modes
+        return {
+            "scenario": sc.model_dump(mode="json"),
+            "origin": {
+                "latitude": DEFAULT_ORIGIN.lat,
+                "longitude": DEFAULT_ORIGIN.lon,
+                "height": DEFAULT_ORIGIN.h,
+            },
+            "seabed": {
+                "north0": float(bed.north0),
+                "east0": float(bed.east0),
+                "cell_size": float(bed.cell_size * step),
+                "depth": np.round(bed.depth[::step, ::step], 2).tolist(),
+            },
+            "dock": dock,
+            "vehicle": hull_geometry(sc.vehicle),
+            "waves": wave_field_dict(waves) if waves.amplitude.size else None,
+            "path": self._path_points(p.path),
+            "mode_distances": [modes.usbl_distance, modes.camera_distance, modes.light_distance],
+        }
+
+    def _path_points(self, path: Path) -> list[list[float]]:
+        length = float(path.s_points[-1])
+        if path.helix:
+            length += self.prep.law.speed * self.scenario.duration
+        step = max(1.0, length / PATH_POINTS)
+        return np.round(sample_path(path, length, step), 3).tolist()
