@@ -1,0 +1,100 @@
+"""A real server for tests and benchmarks: ``uuvtwin serve`` in a subprocess on 127.0.0.1."""
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+import urllib.error
+import urllib.request
+from pathlib import Path
+from typing import Any
+
+STARTUP = 300.0
+"""s: a cold numba cache compiles the flight kernels when the first session starts."""
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+class Server:
+    def __init__(self, data: Path, *args: str) -> None:
+        self.data = data
+        self.port = free_port()
+        self.base = f"http://127.0.0.1:{self.port}"
+        self.ws = f"ws://127.0.0.1:{self.port}"
+        self.log = open(data / f"server-{self.port}.log", "ab")  # noqa: SIM115
+        command = [sys.executable, "-m", "uuvtwin.cli", "serve", "--port", str(self.port)]
+        self.process = subprocess.Popen(
+            [*command, "--data", str(data), *args],
+            stdout=self.log,
+            stderr=subprocess.STDOUT,
+            env={**os.environ, "PYTHONUNBUFFERED": "1"},
+        )
+        deadline = time.monotonic() + STARTUP
+        while True:
+            if self.process.poll() is not None:
+                raise RuntimeError(f"server exited: see {self.log.name}")
+            try:
+                self.get("/api/health")
+                break
+            except OSError:
+                if time.monotonic() > deadline:
+                    self.stop()
+                    raise
+                time.sleep(0.2)
+
+    def request(
+        self,
+        method: str,
+        path: str,
+        body: Any = None,
+        token: str | None = None,
+        headers: dict[str, str] | None = None,
+    ) -> tuple[int, Any]:
+        data = None if body is None else json.dumps(body).encode()
+        h = {"Content-Type": "application/json"} if data is not None else {}
+        if token:
+            h["Authorization"] = f"Bearer {token}"
+        h.update(headers or {})
+        req = urllib.request.Request(self.base + path, data=data, method=method, headers=h)
+        try:
+            with urllib.request.urlopen(req, timeout=STARTUP) as r:
+                raw = r.read()
+                status = r.status
+        except urllib.error.HTTPError as e:
+            raw, status = e.read(), e.code
+        return status, (json.loads(raw) if raw[:1] in (b"{", b"[") else raw)
+
+    def get(self, path: str, token: str | None = None) -> Any:
+        status, body = self.request("GET", path, token=token)
+        if status != 200:
+            raise AssertionError(f"GET {path}: {status} {body}")
+        return body
+
+    def create(self, **fields: Any) -> dict[str, Any]:
+        status, body = self.request("POST", "/api/sessions", {"scenario": "docking", **fields})
+        if status != 201:
+            raise AssertionError(f"create: {status} {body}")
+        return dict(body)
+
+    def control(self, id: str, token: str, **req: Any) -> tuple[int, Any]:
+        return self.request("POST", f"/api/sessions/{id}/control", req, token=token)
+
+    def kill(self) -> None:
+        self.process.send_signal(signal.SIGKILL)
+        self.process.wait()
+
+    def stop(self) -> None:
+        if self.process.poll() is None:
+            self.process.terminate()
+            try:
+                self.process.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                self.kill()
+        self.log.close()

@@ -1,0 +1,386 @@
+"""The service for real: ``uuvtwin serve`` on 127.0.0.1, WebSocket clients, SQLite, MCAP.
+
+One server serves most tests (starting one costs seconds); the crash test kills its own.
+"""
+
+import asyncio
+import itertools
+import json
+import socket
+import struct
+import time
+from pathlib import Path
+from typing import Any
+
+import pytest
+import websockets
+from mcap.reader import make_reader
+
+from live_server import Server
+
+RATE = 20.0
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory: pytest.TempPathFactory) -> Any:
+    s = Server(tmp_path_factory.mktemp("serve"), "--no-demo")
+    yield s
+    s.stop()
+
+
+async def _frames(url: str, seconds: float, **kw: Any) -> tuple[dict[str, Any], list[Any]]:
+    """Hello and every text message for ``seconds`` after it."""
+    async with websockets.connect(url, max_size=None, **kw) as ws:
+        hello = json.loads(await ws.recv())
+        out: list[Any] = []
+        end = time.monotonic() + seconds
+        while (left := end - time.monotonic()) > 0:
+            try:
+                m = await asyncio.wait_for(ws.recv(), left)
+            except TimeoutError:
+                break
+            out.append(json.loads(m) if isinstance(m, str) else m)
+        return hello, out
+
+
+def _wait_running(server: Server, id: str, t: float, timeout: float = 300.0) -> dict[str, Any]:
+    """Until the session's clock passes t (the first flight compiles on a cold cache)."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        info = server.get(f"/api/sessions/{id}")
+        if info["t"] >= t:
+            return dict(info)
+        time.sleep(0.2)
+    raise AssertionError(f"session {id} did not reach t = {t} s")
+
+
+def test_fifty_clients_get_frames_at_the_configured_rate(server: Server) -> None:
+    c = server.create(seed=2, public=True)
+    id = c["session"]["id"]
+    _wait_running(server, id, 0.5)
+    window = 4.0
+
+    async def client(all_in: asyncio.Barrier) -> tuple[dict[str, Any], list[float]]:
+        url = f"{server.ws}/api/sessions/{id}/stream"
+        async with websockets.connect(url, max_size=None) as ws:
+            hello = json.loads(await ws.recv())
+            await all_in.wait()
+            ts: list[float] = []
+            # the first second drains what queued while the others connected
+            start = time.monotonic() + 1.0
+            end = start + window
+            while (left := end - time.monotonic()) > 0:
+                try:
+                    m = json.loads(await asyncio.wait_for(ws.recv(), left))
+                except TimeoutError:
+                    break
+                if m["type"] == "frame" and time.monotonic() >= start:
+                    ts.append(m["t"])
+            return hello, ts
+
+    async def all_clients() -> list[tuple[dict[str, Any], list[float]]]:
+        barrier = asyncio.Barrier(50)
+        return await asyncio.gather(*(client(barrier) for _ in range(50)))
+
+    for hello, ts in asyncio.run(all_clients()):
+        assert hello["type"] == "hello" and hello["access"] == "viewer"
+        assert hello["frame_rate"] == RATE
+        assert ts == sorted(ts)
+        # simulated time between frames: 20 Hz, and none dropped (a gap is 2 or 3 steps)
+        gaps = [b - a for a, b in itertools.pairwise(ts)]
+        assert abs(sum(gaps) / len(gaps) - 1 / RATE) < 0.005 and max(gaps) < 0.07
+        # in real time: 4 s at 1x is 80 frames, give or take a tick at either end
+        assert 74 <= len(ts) <= 84, len(ts)
+
+
+def _stalled_client(port: int, path: str) -> socket.socket:
+    """A WebSocket client that completes the handshake and then never reads."""
+    s = socket.create_connection(("127.0.0.1", port))
+    s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
+    s.sendall(
+        (
+            f"GET {path} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nUpgrade: websocket\r\n"
+            "Connection: Upgrade\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n"
+            "Sec-WebSocket-Version: 13\r\n\r\n"
+        ).encode()
+    )
+    return s
+
+
+def test_a_client_that_never_reads_delays_no_one(server: Server) -> None:
+    c = server.create(seed=3, public=True, speed=10.0)
+    id = c["session"]["id"]
+    _wait_running(server, id, 1.0)
+    stalled = [_stalled_client(server.port, f"/api/sessions/{id}/stream?rate=50") for _ in range(3)]
+    try:
+        time.sleep(3.0)  # the stalled sockets' buffers fill: 10× at 50 Hz is 500 frames a second
+
+        async def watch() -> list[float]:
+            arrival = []
+            async with websockets.connect(f"{server.ws}/api/sessions/{id}/stream") as ws:
+                await ws.recv()
+                end = time.monotonic() + 3.0
+                while time.monotonic() < end:
+                    m = json.loads(await ws.recv())
+                    if m["type"] == "frame":
+                        arrival.append(time.monotonic())
+            return arrival
+
+        arrival = asyncio.run(watch())
+    finally:
+        for s in stalled:
+            s.close()
+    gaps = [b - a for a, b in itertools.pairwise(arrival)]
+    # 20 Hz of simulated time at 10× is 200 frames a wall second, in ticks of 20 ms
+    assert len(arrival) > 400
+    assert max(gaps) < 0.25, max(gaps)
+
+
+def test_share_token_cannot_control_and_missing_token_is_401(server: Server) -> None:
+    c = server.create(seed=4)
+    id, owner, share = c["session"]["id"], c["owner_token"], c["share_token"]
+    assert len(share) >= 43 and len(owner) >= 43  # 256 bits, URL-safe base64
+    assert server.control(id, share, action="pause")[0] == 403
+    assert server.control(id, "", action="pause")[0] == 401
+    status, body = server.control(id, "wrong", action="pause")
+    assert status == 403 and set(body) == {"error", "detail"}
+    assert server.request("DELETE", f"/api/sessions/{id}", token=share)[0] == 403
+    assert server.request("PATCH", f"/api/sessions/{id}/parameters", {}, token=share)[0] == 403
+    status, info = server.control(id, owner, action="pause")
+    assert status == 200 and info["state"] == "paused"
+    # the share link opens it read-only
+    status, opened = server.request(
+        "GET", f"/s/{share}?t=1.5", headers={"Accept": "application/json"}
+    )
+    assert status == 200 and opened["session"]["id"] == id and opened["t"] == 1.5
+    hello, _ = asyncio.run(_frames(f"{server.ws}/api/sessions/{id}/stream?token={share}", 0.2))
+    assert hello["access"] == "viewer"
+    hello, _ = asyncio.run(_frames(f"{server.ws}/api/sessions/{id}/stream?token={owner}", 0.2))
+    assert hello["access"] == "owner"
+    assert server.request("GET", "/s/not-a-token")[0] == 404
+
+
+def test_a_private_session_refuses_a_stream_without_token(server: Server) -> None:
+    c = server.create(seed=5)
+
+    async def connect() -> None:
+        async with websockets.connect(f"{server.ws}/api/sessions/{c['session']['id']}/stream"):
+            pass
+
+    with pytest.raises(websockets.exceptions.InvalidStatus):
+        asyncio.run(connect())
+
+
+def test_a_foreign_origin_is_refused(server: Server) -> None:
+    c = server.create(seed=5, public=True)
+    url = f"{server.ws}/api/sessions/{c['session']['id']}/stream"
+    with pytest.raises(websockets.exceptions.InvalidStatus):
+        asyncio.run(_frames(url, 0.1, origin="http://evil.example"))
+    hello, _ = asyncio.run(_frames(url, 0.1, origin=f"http://127.0.0.1:{server.port}"))
+    assert hello["type"] == "hello"
+
+
+def test_bad_input_gets_a_clear_error_and_the_server_keeps_serving(server: Server) -> None:
+    before = server.get("/api/sessions")
+    cases = [
+        ({"scenario": "docking", "seed": -1}, "seed"),
+        ({"scenario": "nowhere"}, "nowhere"),
+        ({"scenario": "docking", "overrides": {"environment.current.speed_max": -1}}, "speed_max"),
+        ({"scenario": "docking", "overrides": {"no.such.setting": 1}}, "no"),
+        ({"scenario": "docking", "speed": 1000}, "speed"),
+    ]
+    for body, named in cases:
+        status, answer = server.request("POST", "/api/sessions", body)
+        assert status == 422, (body, status, answer)
+        assert answer["error"] == "invalid" and named in answer["detail"], answer
+    status, answer = server.request(
+        "POST", "/api/sessions", headers={"Content-Type": "application/json"}
+    )
+    assert status == 422
+    big = {"scenario": "docking", "name": "x" * (2 * 1024 * 1024)}
+    status, answer = server.request("POST", "/api/sessions", big)
+    assert status == 413 and answer["error"] == "too_large"
+    assert server.request("GET", "/api/sessions/nope")[0] == 404
+    assert server.request("GET", "/api/recordings/..%2F..%2Fetc%2Fpasswd")[0] in (404, 422)
+    assert server.request("GET", "/api/recordings/../uuvtwin.sqlite")[0] == 404
+    # nothing stored was lost, and the server still serves
+    assert [s["id"] for s in server.get("/api/sessions")] == [s["id"] for s in before]
+
+    async def garbage() -> dict[str, Any]:
+        c = server.create(seed=6, public=True)
+        async with websockets.connect(
+            f"{server.ws}/api/sessions/{c['session']['id']}/stream"
+        ) as ws:
+            await ws.recv()
+            await ws.send("not json")
+            while True:
+                m = json.loads(await ws.recv())
+                if m["type"] == "error":
+                    await ws.send(json.dumps({"type": "ping", "id": 7}))
+                    while (pong := json.loads(await ws.recv()))["type"] != "pong":
+                        pass
+                    return {"error": m, "pong": pong}
+
+    answer = asyncio.run(garbage())
+    assert answer["error"]["error"] == "invalid" and answer["pong"]["id"] == 7
+
+
+def test_parameter_change_applies_at_the_next_tick_and_is_an_event(server: Server) -> None:
+    c = server.create(seed=7, public=True)
+    id, owner = c["session"]["id"], c["owner_token"]
+    _wait_running(server, id, 0.5)
+    current = server.get(f"/api/sessions/{id}/parameters", token=owner)["current"]
+    current.update(speed_min=0.0, speed_max=0.0)
+
+    async def change() -> tuple[dict[str, Any], list[Any]]:
+        async with websockets.connect(f"{server.ws}/api/sessions/{id}/stream?rate=50") as ws:
+            await ws.recv()
+            status, applied = await asyncio.to_thread(
+                server.request,
+                "PATCH",
+                f"/api/sessions/{id}/parameters",
+                {"current": current},
+                owner,
+            )
+            assert status == 200, applied
+            seen = []
+            end = time.monotonic() + 8.0
+            while time.monotonic() < end:
+                seen.append(json.loads(await ws.recv()))
+            return applied, seen
+
+    applied, seen = asyncio.run(change())
+    t = applied["t"]
+    events = [m for m in seen if m["type"] == "event" and m["kind"] == "parameters"]
+    assert events and events[0]["t"] == t
+    speeds = [
+        (f["t"], (f["current"][0] ** 2 + f["current"][1] ** 2) ** 0.5)
+        for f in seen
+        if f["type"] == "frame"
+    ]
+    # the lagged current fades from its speed toward zero from t on (5 s lag)
+    before = [s for ft, s in speeds if ft < t]
+    after = [s for ft, s in speeds if ft > t + 6.0]
+    assert before and after and max(after) < 0.5 * min(before)
+
+
+def test_camera_frames_only_to_subscribers(server: Server) -> None:
+    # near the dock: the camera sees the light
+    c = server.create(
+        seed=8,
+        public=True,
+        overrides={"initial.position": [965.0, 965.0, 25.0]},
+    )
+    id = c["session"]["id"]
+
+    async def watch(subscribe: bool) -> list[bytes]:
+        async with websockets.connect(f"{server.ws}/api/sessions/{id}/stream") as ws:
+            await ws.recv()
+            if subscribe:
+                await ws.send(json.dumps({"type": "subscribe", "camera": True}))
+            images = []
+            end = time.monotonic() + 2.0
+            while time.monotonic() < end:
+                try:
+                    m = await asyncio.wait_for(ws.recv(), 0.5)
+                except TimeoutError:
+                    continue
+                if isinstance(m, bytes):
+                    images.append(m)
+            return images
+
+    _wait_running(server, id, 0.5)
+    plain = asyncio.run(watch(False))
+    images = asyncio.run(watch(True))
+    assert plain == []
+    assert 30 <= len(images) <= 55  # 25 Hz capture for 2 s
+    size = struct.unpack(">I", images[-1][:4])[0]
+    header = json.loads(images[-1][4 : 4 + size])
+    jpeg = images[-1][4 + size :]
+    assert header["type"] == "camera" and header["width"] == 640
+    assert jpeg[:2] == b"\xff\xd8"
+
+
+def test_recording_is_mcap_with_foxglove_schemas_and_replay_seeks(server: Server) -> None:
+    c = server.create(seed=9, speed=20.0)
+    id, owner = c["session"]["id"], c["owner_token"]
+    _wait_running(server, id, 40.0)
+    assert server.control(id, owner, action="pause")[0] == 200
+    name = server.get(f"/api/sessions/{id}")["recording"]
+    # a recording being written is listed, not complete; restart finishes it
+    listed = {r["name"]: r for r in server.get("/api/recordings")}
+    assert listed[name]["complete"] is False
+    assert server.control(id, owner, action="restart")[0] == 200
+    listed = {r["name"]: r for r in server.get("/api/recordings")}
+    assert listed[name]["complete"] is True and listed[name]["duration"] >= 40.0
+    status, data = server.request("GET", f"/api/recordings/{name}")
+    assert status == 200
+    path = Path(server.data) / "recordings" / name
+    assert data == path.read_bytes()
+    with open(path, "rb") as f:
+        summary = make_reader(f).get_summary()
+    assert summary is not None
+    schemas = {s.name for s in summary.schemas.values()}
+    assert {"foxglove.PoseInFrame", "foxglove.LocationFix", "foxglove.FrameTransform"} <= schemas
+    assert {"uuvtwin.Frame", "uuvtwin.Hello", "uuvtwin.Event"} <= schemas
+    assert {ch.message_encoding for ch in summary.channels.values()} == {"json"}
+
+    status, r = server.request("POST", f"/api/recordings/{name}/sessions", {"name": "replay"})
+    assert status == 201, r
+    rid, rowner = r["session"]["id"], r["owner_token"]
+    assert r["session"]["source"] == "replay"
+
+    async def seek_to(t: float) -> dict[str, Any]:
+        async with websockets.connect(
+            f"{server.ws}/api/sessions/{rid}/stream?token={rowner}"
+        ) as ws:
+            hello = json.loads(await ws.recv())
+            assert hello["session"]["state"] == "paused"
+            status, info = await asyncio.to_thread(server.control, rid, rowner, action="seek", t=t)
+            assert status == 200 and abs(info["t"] - t) < 1e-9
+            while True:
+                m = json.loads(await ws.recv())
+                if m["type"] == "frame":
+                    return m
+
+    for t in (31.37, 5.0, 39.9):
+        frame = asyncio.run(seek_to(t))
+        assert t - 0.02 - 1e-9 <= frame["t"] <= t
+    status, body = server.control(rid, rowner, action="seek", t=1e6)
+    assert status == 200 and body["t"] == pytest.approx(body["duration"])
+    status, body = server.control(id, owner, action="seek", t=1.0)
+    assert status == 409 and "cannot seek" in body["detail"]
+
+
+def test_kill_9_while_recording_loses_at_most_a_second(tmp_path: Path) -> None:
+    server = Server(tmp_path, "--no-demo")
+    try:
+        c = server.create(seed=10, speed=1.0)
+        id, share = c["session"]["id"], c["share_token"]
+        _wait_running(server, id, 4.0)
+        t_kill = server.get(f"/api/sessions/{id}")["t"]
+        server.kill()
+    finally:
+        server.stop()
+    name = f"{id}.mcap"
+    server = Server(tmp_path, "--no-demo")
+    try:
+        info = server.get(f"/api/sessions/{id}")
+        assert info["recovered"] is True and info["source"] == "replay"
+        with open(tmp_path / "recordings" / name, "rb") as f:
+            reader = make_reader(f)
+            frames = [
+                json.loads(m.data)["t"]
+                for _, ch, m in reader.iter_messages(topics=["/uuvtwin/frame"])
+            ]
+        assert frames[0] == 0.0
+        assert frames[-1] >= t_kill - 1.0, (frames[-1], t_kill)
+        steps = [round((b - a) / 0.02) for a, b in itertools.pairwise(frames)]
+        assert set(steps) == {1}  # nothing missing in between
+        # the share link still opens it after the restart
+        status, opened = server.request(
+            "GET", f"/s/{share}", headers={"Accept": "application/json"}
+        )
+        assert status == 200 and opened["session"]["id"] == id
+    finally:
+        server.stop()
