@@ -197,9 +197,9 @@ def test_bad_input_gets_a_clear_error_and_the_server_keeps_serving(server: Serve
         "POST", "/api/sessions", headers={"Content-Type": "application/json"}
     )
     assert status == 422
-    big = {"scenario": "docking", "name": "x" * (2 * 1024 * 1024)}
-    status, answer = server.request("POST", "/api/sessions", big)
-    assert status == 413 and answer["error"] == "too_large"
+    # over the 1 MiB limit: refused from its Content-Length, and counted when chunked
+    assert _raw_post(server.port, 2 * 1024 * 1024, chunked=False).startswith(b"HTTP/1.1 413")
+    assert _raw_post(server.port, 2 * 1024 * 1024, chunked=True).startswith(b"HTTP/1.1 413")
     assert server.request("GET", "/api/sessions/nope")[0] == 404
     assert server.request("GET", "/api/recordings/..%2F..%2Fetc%2Fpasswd")[0] in (404, 422)
     assert server.request("GET", "/api/recordings/../uuvtwin.sqlite")[0] == 404
@@ -223,6 +223,27 @@ def test_bad_input_gets_a_clear_error_and_the_server_keeps_serving(server: Serve
 
     answer = asyncio.run(garbage())
     assert answer["error"]["error"] == "invalid" and answer["pong"]["id"] == 7
+
+
+def _raw_post(port: int, size: int, *, chunked: bool) -> bytes:
+    """POST a JSON body of ``size`` bytes to /api/sessions; the response's first bytes. The
+    server may answer before the body is sent, so a broken pipe is not a failure here."""
+    body = b'{"scenario": "docking", "name": "' + b"x" * size + b'"}'
+    head = f"POST /api/sessions HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\n"
+    head += "Content-Type: application/json\r\n"
+    head += "Transfer-Encoding: chunked\r\n" if chunked else f"Content-Length: {len(body)}\r\n"
+    with socket.create_connection(("127.0.0.1", port), timeout=30) as s:
+        s.sendall((head + "\r\n").encode())
+        try:
+            step = 64 * 1024
+            for i in range(0, len(body), step):
+                part = body[i : i + step]
+                s.sendall(b"%x\r\n%s\r\n" % (len(part), part) if chunked else part)
+            if chunked:
+                s.sendall(b"0\r\n\r\n")
+        except (BrokenPipeError, ConnectionResetError):
+            pass
+        return s.recv(256)
 
 
 def test_parameter_change_applies_at_the_next_tick_and_is_an_event(server: Server) -> None:
@@ -279,17 +300,19 @@ def test_camera_frames_only_to_subscribers(server: Server) -> None:
             if subscribe:
                 await ws.send(json.dumps({"type": "subscribe", "camera": True}))
             images = []
-            end = time.monotonic() + 2.0
+            # the first second warms up (a cold cache compiles the camera's kernels)
+            start = time.monotonic() + 1.0
+            end = start + 2.0
             while time.monotonic() < end:
                 try:
                     m = await asyncio.wait_for(ws.recv(), 0.5)
                 except TimeoutError:
                     continue
-                if isinstance(m, bytes):
+                if isinstance(m, bytes) and time.monotonic() >= start:
                     images.append(m)
             return images
 
-    _wait_running(server, id, 0.5)
+    _wait_running(server, id, 1.0)
     plain = asyncio.run(watch(False))
     images = asyncio.run(watch(True))
     assert plain == []

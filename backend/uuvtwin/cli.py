@@ -85,6 +85,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
         frame_rate=args.frame_rate,
         demo=not args.no_demo,
         max_upload=args.max_upload_mib * 2**20,
+        max_running=args.max_running,
     )
     frontend = Path(args.frontend) if args.frontend else None
     app = create_app(settings, frontend=frontend, origins=tuple(args.allow_origin or ()))
@@ -142,6 +143,9 @@ def parser() -> argparse.ArgumentParser:
     serve.add_argument("--max-upload-mib", type=int, default=512, help="largest upload, MiB")
     serve.add_argument(
         "--allow-origin", action="append", help="another page origin allowed to open streams"
+    )
+    serve.add_argument(
+        "--max-running", type=int, default=16, help="simulated sessions running at once"
     )
     serve.add_argument("--no-demo", action="store_true", help="no demo session on first start")
     serve.set_defaults(func=cmd_serve)

@@ -19,6 +19,7 @@ from fastapi import (
     WebSocket,
     WebSocketDisconnect,
 )
+from fastapi import Path as PathParam
 from fastapi.responses import FileResponse, HTMLResponse, JSONResponse
 from pydantic import TypeAdapter, ValidationError
 
@@ -40,7 +41,7 @@ from uuvtwin.io.protocol import (
     SessionInfo,
 )
 from uuvtwin.session.fanout import Watcher
-from uuvtwin.session.manager import Manager, Settings
+from uuvtwin.session.manager import RECORDING_NAME, Manager, Settings
 from uuvtwin.session.session import Session, SessionError
 
 log = logging.getLogger("uuvtwin.api")
@@ -62,6 +63,9 @@ def bearer(authorization: Annotated[str | None, Header()] = None) -> str | None:
 
 
 Token = Annotated[str | None, Depends(bearer)]
+RecordingName = Annotated[
+    str, PathParam(pattern=RECORDING_NAME.pattern, description="a recording's file name")
+]
 
 
 def create_app(settings: Settings, frontend: Path | None = None, origins: tuple[str, ...] = ()):
@@ -122,7 +126,7 @@ def create_app(settings: Settings, frontend: Path | None = None, origins: tuple[
     async def list_sessions() -> list[SessionInfo]:
         return [SessionInfo.model_validate(s.info()) for s in manager.sessions.values()]
 
-    @app.post("/api/sessions", status_code=201, tags=["sessions"], responses=E(413, 422))
+    @app.post("/api/sessions", status_code=201, tags=["sessions"], responses=E(409, 413, 422))
     async def create_session(req: CreateSession) -> Created:
         if req.scenario not in PRESETS:
             raise SessionError(
@@ -193,7 +197,7 @@ def create_app(settings: Settings, frontend: Path | None = None, origins: tuple[
         responses={**E(404, 422), 200: {"content": {"application/octet-stream": {}}}},
         response_class=FileResponse,
     )
-    async def download(name: str) -> FileResponse:
+    async def download(name: RecordingName) -> FileResponse:
         path = manager.recording_path(name)
         return FileResponse(path, media_type="application/octet-stream", filename=name)
 
@@ -208,7 +212,7 @@ def create_app(settings: Settings, frontend: Path | None = None, origins: tuple[
         tags=["recordings"],
         responses=E(404, 409, 413, 422),
     )
-    async def replay(name: str, req: CreateReplay) -> Created:
+    async def replay(name: RecordingName, req: CreateReplay) -> Created:
         session, owner, share = await manager.create_replay(name, req)
         return Created.model_validate(created(session, owner, share))
 
@@ -225,7 +229,6 @@ def create_app(settings: Settings, frontend: Path | None = None, origins: tuple[
                 "content": {"text/html": {}, "application/json": {}},
             },
         },
-        response_class=HTMLResponse,
     )
     async def share(
         request: Request,
@@ -300,16 +303,22 @@ def create_app(settings: Settings, frontend: Path | None = None, origins: tuple[
             "The API is at <a href='/docs'>/docs</a>.</p>"
         )
 
-    @app.get("/{path:path}", include_in_schema=False)
-    async def static(path: str) -> Response:
-        if path.startswith("api/"):
-            raise SessionError("not_found", f"no API route /{path}", 404)
-        if frontend is not None and path:
+    async def not_found(request: Request, exc: Exception) -> Response:
+        """The front end's files, and its page for every path the app routes itself (a 404
+        handler rather than a catch-all route, so that a wrong method on an API route still
+        answers 405 with that route's Allow)."""
+        path = request.url.path
+        if request.method != "GET" or path.startswith("/api/"):
+            detail = getattr(exc, "detail", None) or f"no route {path}"
+            return errors.error(404, "not_found", str(detail))
+        if frontend is not None:
             root = frontend.resolve()
-            candidate = (root / path).resolve()
+            candidate = (root / path.lstrip("/")).resolve()
             if candidate.is_relative_to(root) and candidate.is_file():
                 return FileResponse(candidate)
         return index_page()
+
+    app.add_exception_handler(404, not_found)
 
     return app
 

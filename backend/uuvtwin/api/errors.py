@@ -1,11 +1,13 @@
 """Every error the API gives is JSON ``{error, detail}`` with its 4xx (or 500) status."""
 
+from collections.abc import Mapping
 from typing import Any
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException
+from starlette.routing import Match
 
 from uuvtwin.io.protocol import ErrorBody
 from uuvtwin.session.session import SessionError
@@ -23,12 +25,26 @@ KINDS = {
 }
 
 
-def error(status: int, kind: str, detail: str) -> JSONResponse:
-    return JSONResponse({"error": kind, "detail": detail}, status_code=status)
+def error(
+    status: int, kind: str, detail: str, headers: Mapping[str, str] | None = None
+) -> JSONResponse:
+    return JSONResponse({"error": kind, "detail": detail}, status_code=status, headers=headers)
 
 
 def _where(loc: tuple[Any, ...] | list[Any]) -> str:
     return ".".join(str(p) for p in loc)
+
+
+def allowed(request: Request) -> list[str]:
+    """Every method some route takes at this path. Starlette answers a 405 with the Allow
+    of the first route whose path matched, and FastAPI makes one route per method, so a
+    405 would list GET alone where GET and POST are served (RFC 9110 wants them all)."""
+    methods: set[str] = set()
+    for route in request.app.router.routes:
+        match, _ = route.matches(request.scope)
+        if match != Match.NONE:
+            methods |= getattr(route, "methods", None) or set()
+    return sorted(methods)
 
 
 def install(app: FastAPI) -> None:
@@ -42,8 +58,19 @@ def install(app: FastAPI) -> None:
         return error(422, "invalid", "; ".join(problems))
 
     @app.exception_handler(HTTPException)
-    async def http_error(_: Request, exc: HTTPException) -> JSONResponse:
-        return error(exc.status_code, KINDS.get(exc.status_code, "error"), str(exc.detail))
+    async def http_error(request: Request, exc: HTTPException) -> JSONResponse:
+        if exc.status_code == 400:
+            # the framework's "cannot parse this body" (JSON, multipart): the same 422 as
+            # any other invalid body
+            detail = str(exc.detail)
+            if "parsing the body" in detail:
+                detail = "body: not valid JSON"
+            return error(422, "invalid", detail)
+        kind = KINDS.get(exc.status_code, "error")
+        headers = exc.headers
+        if exc.status_code == 405:
+            headers = {"Allow": ", ".join(allowed(request))}
+        return error(exc.status_code, kind, str(exc.detail), headers)
 
     @app.exception_handler(ValueError)
     async def value_error(_: Request, exc: ValueError) -> JSONResponse:

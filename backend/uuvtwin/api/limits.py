@@ -32,19 +32,25 @@ class BodyLimit:
             await self._refuse(scope, receive, send, limit)
             return
         seen = 0
+        exceeded = False
         started = False
 
         async def counted() -> Message:
-            nonlocal seen
+            nonlocal seen, exceeded
             message = await receive()
             if message["type"] == "http.request":
                 seen += len(message.get("body", b""))
                 if seen > limit:
+                    exceeded = True
                     raise BodyTooLargeError
             return message
 
         async def watched(message: Message) -> None:
+            # once the body is over the limit, whatever the app makes of the error (FastAPI
+            # calls it a body it cannot parse) is dropped for the 413 below
             nonlocal started
+            if exceeded:
+                return
             if message["type"] == "http.response.start":
                 started = True
             await send(message)
@@ -52,8 +58,9 @@ class BodyLimit:
         try:
             await self.app(scope, counted, watched)
         except BodyTooLargeError:
-            if not started:
-                await self._refuse(scope, receive, send, limit)
+            pass
+        if exceeded and not started:
+            await self._refuse(scope, receive, send, limit)
 
     async def _refuse(self, scope: Scope, receive: Receive, send: Send, limit: int) -> None:
         response: Any = error(413, "too_large", f"request body over the {limit} byte limit")

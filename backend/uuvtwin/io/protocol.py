@@ -15,7 +15,7 @@ Text messages are JSON objects with a ``type``: ``hello``, ``frame``, ``event``,
 
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, JsonValue
+from pydantic import BaseModel, ConfigDict, Field, JsonValue, StrictBool
 
 from uuvtwin.core.control.autopilot import AutopilotSettings
 from uuvtwin.core.environment.current import CurrentSettings
@@ -242,20 +242,20 @@ class CameraHeader(Message):
 
 class CreateSession(Message):
     scenario: str = Field("docking", description="preset name (GET /api/scenarios)")
-    seed: int = Field(1, ge=0, le=2**32 - 1)
+    seed: int = Field(1, ge=0, le=2**32 - 1, strict=True)
     overrides: dict[str, JsonValue] = Field(
         default_factory=dict,
         description="dotted setting path to value, e.g. environment.current.speed_max: 0.1 "
         "or initial.position: [900, 900, 25]",
     )
     name: str | None = Field(None, max_length=80, description="shown in the session list")
-    public: bool = Field(False, description="anyone may watch without a token (read-only)")
-    speed: float = Field(1.0, ge=0.1, le=100.0, description="time factor to start with")
+    public: StrictBool = Field(False, description="anyone may watch without a token (read-only)")
+    speed: float = Field(1.0, ge=0.1, le=100.0, strict=True, description="time factor to start")
 
 
 class CreateReplay(Message):
     name: str | None = Field(None, max_length=80)
-    public: bool = False
+    public: StrictBool = False
 
 
 class Created(Message):
@@ -269,9 +269,9 @@ class Created(Message):
 
 class ControlRequest(Message):
     action: Literal["pause", "resume", "step", "speed", "restart", "seek"]
-    speed: float | None = Field(None, ge=0.1, le=100.0, description="for speed")
-    steps: int = Field(1, ge=1, le=10_000, description="for step: how many frames")
-    t: float | None = Field(None, ge=0.0, description="s, for seek (replay only)")
+    speed: float | None = Field(None, ge=0.1, le=100.0, strict=True, description="for speed")
+    steps: int = Field(1, ge=1, le=10_000, strict=True, description="for step: how many frames")
+    t: float | None = Field(None, ge=0.0, strict=True, description="s, for seek (replay only)")
 
 
 class Parameters(Message):

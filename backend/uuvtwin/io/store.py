@@ -62,6 +62,7 @@ class Store:
         self._db.execute("PRAGMA journal_mode=WAL")
         self._db.execute("PRAGMA synchronous=NORMAL")
         self._db.execute(SCHEMA)
+        self.closed = False
 
     def add(self, row: SessionRow) -> None:
         marks = ", ".join("?" * len(COLUMNS))
@@ -100,6 +101,7 @@ class Store:
     def close(self) -> None:
         with self._lock:
             self._db.close()
+            self.closed = True
 
     def _one(self, column: str, value: str) -> SessionRow | None:
         with self._lock:

@@ -49,6 +49,8 @@ class Settings:
     """Create the demo docking session when the store is empty (the first start)."""
     max_upload: int = 512 * 1024 * 1024
     """bytes, largest recording a client may upload."""
+    max_running: int = 16
+    """Simulated sessions that may run at once (each may take a core at 100×)."""
 
 
 def _tokens() -> tuple[str, str]:
@@ -67,6 +69,9 @@ class Manager:
     # --- life --------------------------------------------------------------------------------
 
     async def start(self) -> None:
+        """Restore the stored sessions (an app may be started again after a stop)."""
+        if self.store.closed:
+            self.store = Store(self.settings.data / "uuvtwin.sqlite")
         rows = self.store.all()
         for row in rows:
             await self._restore(row)
@@ -82,6 +87,7 @@ class Manager:
         for session in list(self.sessions.values()):
             await session.stop()
             self._save(session)
+        self.sessions.clear()
         self.store.close()
 
     async def _restore(self, row: SessionRow) -> None:
@@ -141,6 +147,17 @@ class Manager:
             raise ValueError(f"overrides: {where}: {first['msg']}") from None
 
     async def create(self, req: CreateSession) -> tuple[Session, str, str]:
+        running = [
+            s
+            for s in self.sessions.values()
+            if s.source.kind == "simulated" and not s.source.finished
+        ]
+        if len(running) >= self.settings.max_running:
+            raise SessionError(
+                "too_many_sessions",
+                f"{len(running)} simulated sessions are running, the most this server allows: "
+                "delete one or wait for one to finish",
+            )
         scenario = self.scenario(req)
         # drawing the run's current, waves and seabed takes a few hundred ms: off the loop
         source = await asyncio.to_thread(SimulatedSource, scenario, req.seed)

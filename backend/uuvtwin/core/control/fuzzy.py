@@ -37,7 +37,7 @@ whole row is ZO.
 """
 
 import math
-from typing import Any, Literal, NamedTuple
+from typing import Annotated, Any, Literal, NamedTuple
 
 import numpy as np
 from pydantic import (
@@ -64,7 +64,10 @@ CAND_SIZE = 2 + 4 * N_TERMS + 9 * (N_TERMS * (N_TERMS - 1) // 2)
 crossings per pair of terms."""
 
 Term = Literal["NB", "NM", "NS", "ZO", "PS", "PM", "PB"]
-RuleTable = tuple[tuple[Term, ...], ...]
+_Seven = Field(min_length=7, max_length=7)
+RuleTable = Annotated[tuple[Annotated[tuple[Term, ...], _Seven], ...], _Seven]
+"""7 × 7 terms; the sizes are in the type so that the JSON Schema (and the form built on it)
+says so too."""
 
 # Paper Table 1, ΔKp. Rows e = NB..PB, columns ec = NB..PB.
 PAPER_DKP: RuleTable = (
