@@ -1,5 +1,6 @@
 """Request size limits, enforced while the body streams in (a Content-Length can lie)."""
 
+import contextlib
 from typing import Any
 
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
@@ -55,10 +56,8 @@ class BodyLimit:
                 started = True
             await send(message)
 
-        try:
+        with contextlib.suppress(BodyTooLargeError):
             await self.app(scope, counted, watched)
-        except BodyTooLargeError:
-            pass
         if exceeded and not started:
             await self._refuse(scope, receive, send, limit)
 
