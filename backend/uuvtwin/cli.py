@@ -77,8 +77,12 @@ def cmd_serve(args: argparse.Namespace) -> int:
     from uuvtwin.session.manager import Settings
 
     configure_logging()
-    data = Path(args.data)
-    recordings = Path(args.recordings) if args.recordings else data / "recordings"
+    # the defaults keep everything in the repository's recordings/ folder
+    data = Path(args.data) if args.data else REPO / "recordings"
+    if args.recordings:
+        recordings = Path(args.recordings)
+    else:
+        recordings = data / "recordings" if args.data else data
     settings = Settings(
         data=data,
         recordings=recordings,
@@ -130,8 +134,8 @@ def parser() -> argparse.ArgumentParser:
     serve.add_argument("--port", type=int, default=8000)
     serve.add_argument(
         "--data",
-        default=str(REPO / "recordings"),
-        help="folder of the SQLite store (and of recordings/ unless --recordings)",
+        help="folder of the SQLite store and of its recordings/ (default: the repository's "
+        "recordings/, which then holds both)",
     )
     serve.add_argument("--recordings", help="folder of the MCAP recordings")
     serve.add_argument(

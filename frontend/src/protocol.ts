@@ -159,7 +159,7 @@ export interface CreateSession {
   name: string | null;
   /** anyone may watch without a token (read-only) */
   public: boolean;
-  /** time factor to start with */
+  /** time factor to start */
   speed: number;
 }
 
@@ -385,6 +385,8 @@ export interface Frame {
   t: number;
   /** ns since the Unix epoch */
   log_time: number;
+  /** ns since the Unix epoch when the server made the frame (latency) */
+  wall_time: number | null;
   /** the vehicle's true pose; null for live telemetry */
   truth: Pose | null;
   /** the navigation's pose; null without navigation */

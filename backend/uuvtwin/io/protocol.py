@@ -63,6 +63,9 @@ class Frame(Message):
     type: Literal["frame"] = "frame"
     t: float = Field(description="s since the session started")
     log_time: int = Field(description="ns since the Unix epoch")
+    wall_time: int | None = Field(
+        None, description="ns since the Unix epoch when the server made the frame (latency)"
+    )
     truth: Pose | None = Field(description="the vehicle's true pose; null for live telemetry")
     estimate: Pose | None = Field(description="the navigation's pose; null without navigation")
     velocity: tuple[float, float, float, float, float, float] = Field(

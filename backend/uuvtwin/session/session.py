@@ -294,8 +294,10 @@ class Session:
         src = self.source
         frames, events = src.step(n)
         texts = []
+        made = time.time_ns()
         for frame in frames:
             frame["log_time"] = self._ns(frame["t"])
+            frame["wall_time"] = made
             if self._recorder is not None:
                 self._recorder.write_frame(Frame.model_validate(frame))
             texts.append((frame["t"], _dumps(frame)))
