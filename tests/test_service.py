@@ -407,3 +407,72 @@ def test_kill_9_while_recording_loses_at_most_a_second(tmp_path: Path) -> None:
         assert status == 200 and opened["session"]["id"] == id
     finally:
         server.stop()
+
+
+def _upload(server: Server, name: str, data: bytes) -> tuple[int, Any]:
+    boundary = "uuvtwin-test-boundary"
+    body = (
+        (
+            f'--{boundary}\r\nContent-Disposition: form-data; name="file"; filename="{name}"\r\n'
+            "Content-Type: application/octet-stream\r\n\r\n"
+        ).encode()
+        + data
+        + f"\r\n--{boundary}--\r\n".encode()
+    )
+    import urllib.request
+
+    req = urllib.request.Request(
+        server.base + "/api/recordings",
+        data=body,
+        method="POST",
+        headers={"Content-Type": f"multipart/form-data; boundary={boundary}"},
+    )
+    try:
+        with urllib.request.urlopen(req) as r:
+            return r.status, json.loads(r.read())
+    except urllib.error.HTTPError as e:
+        return e.code, json.loads(e.read())
+
+
+def test_upload_a_recording_then_replay_it_and_refuse_what_is_not_one(server: Server) -> None:
+    done = [r for r in server.get("/api/recordings") if r["complete"]]
+    assert done, "an earlier test finishes a recording"
+    data = (Path(server.data) / "recordings" / done[0]["name"]).read_bytes()
+    status, info = _upload(server, "../../field log.mcap", data)
+    assert status == 201, info
+    assert info["name"].startswith("upload-") and "/" not in info["name"]
+    assert info["complete"] and info["size"] == len(data)
+    status, created = server.request("POST", f"/api/recordings/{info['name']}/sessions", {})
+    assert status == 201 and created["session"]["source"] == "replay"
+    before = {r["name"] for r in server.get("/api/recordings")}
+    for bad in (b"not an mcap at all", data[: len(data) // 2]):
+        status, answer = _upload(server, "broken.mcap", bad)
+        assert status == 422 and answer["error"] == "bad_recording", answer
+        assert "broken.mcap" in answer["detail"]
+    assert {r["name"] for r in server.get("/api/recordings")} == before
+
+
+def test_autopilot_change_is_an_event_and_in_force(server: Server) -> None:
+    c = server.create(seed=11, public=True)
+    id, owner = c["session"]["id"], c["owner_token"]
+    autopilot = server.get(f"/api/sessions/{id}/parameters", token=owner)["autopilot"]
+    autopilot["heading"]["k0"] = [2.0, 0.02, 1.0]
+    rules = autopilot["heading"]["rules"]["dkp"]
+    rules[3][3] = "PB"
+    status, applied = server.request(
+        "PATCH", f"/api/sessions/{id}/parameters", {"autopilot": autopilot}, token=owner
+    )
+    assert status == 200, applied
+    assert applied["event"]["kind"] == "parameters"
+    now = server.get(f"/api/sessions/{id}/parameters", token=owner)["autopilot"]["heading"]
+    assert now["k0"] == [2.0, 0.02, 1.0] and now["rules"]["dkp"][3][3] == "PB"
+    hello, _ = asyncio.run(_frames(f"{server.ws}/api/sessions/{id}/stream", 0.1))
+    assert any(e["kind"] == "parameters" for e in hello["events"])
+    # a bad table is refused with the reason, and what was in force stays
+    autopilot["heading"]["rules"]["dkp"][0][0] = "HUGE"
+    status, answer = server.request(
+        "PATCH", f"/api/sessions/{id}/parameters", {"autopilot": autopilot}, token=owner
+    )
+    assert status == 422 and "dkp" in answer["detail"], answer
+    again = server.get(f"/api/sessions/{id}/parameters", token=owner)["autopilot"]["heading"]
+    assert again["rules"]["dkp"][0][0] != "HUGE"
