@@ -60,6 +60,7 @@ def test_real_frames_and_hello_validate_against_the_exported_schema() -> None:
     frames, _ = source.step(60)
     for frame in frames:
         frame["log_time"] = 1_797_000_000_000_000_000 + round(frame["t"] * 1e9)
+        frame["wall_time"] = frame["log_time"]
         validator.validate(frame)
         Frame.model_validate(frame)
     hello = {

@@ -260,7 +260,8 @@ class SimulatedSource:
         x = f.out_x[k]
         est = f.out_est[k]
         navigated = f.navigation is not None
-        mode = int(f.out_mode[k]) if navigated else 0
+        # the filter picks its first mode in the first step; until then it is in mode I
+        mode = max(1, int(f.out_mode[k])) if navigated else 0
         self._sensor_rows(k)
         C_true = rotation(x[3], x[4], x[5])
         v_true = C_true @ x[6:9]
