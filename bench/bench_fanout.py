@@ -22,10 +22,11 @@ from pathlib import Path
 
 import psutil
 import websockets
+
 from _common import machine
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
-from live_server import Server  # noqa: E402
+from live_server import Server
 
 CLIENTS = 100
 PROCESSES = 4
@@ -66,9 +67,7 @@ def measure(server: Server, url: str, clients: int) -> dict[str, float]:
     per = [n for n in per if n]
     queue: multiprocessing.Queue[list[float]] = multiprocessing.Queue()
     settle = 3.0
-    workers = [
-        multiprocessing.Process(target=_process, args=(url, n, settle, queue)) for n in per
-    ]
+    workers = [multiprocessing.Process(target=_process, args=(url, n, settle, queue)) for n in per]
     for w in workers:
         w.start()
     proc = psutil.Process(server.process.pid)
