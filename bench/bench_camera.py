@@ -3,14 +3,16 @@
 Run from backend/:  ``uv run python ../bench/bench_camera.py``
 
 The frame: the dock light 40 m ahead at 25 m depth, default water, sensor and snow. Timed
-per frame, best of 5 runs of 30 frames: ``render`` (region of interest around the light,
-the background drawn by inverse-CDF lookup), ``image_navigation`` (smoothing, Otsu,
-connected components, centroid) and their sum. Baseline measured in this run (best of 3 runs
-of 10 frames): the same image rendered the straightforward way, every pixel's signal and a
-normal per pixel (``region_of_interest=False``). Target: render + navigation <= 3 ms a frame
-(the paper captures at 25 Hz, 40 ms a frame). Timed twice: with OpenCV's default worker
-threads and with one (on a frame this small the threads mostly add synchronisation, and on
-a busy 2-core machine they wait for each other).
+per frame, best of 5 runs of 30 frames, after a first run that compiles (or loads) the
+render's numba kernels: ``render`` (region of interest around the light, the background
+drawn by inverse-CDF lookup), ``image_navigation`` (smoothing, Otsu, connected components
+on the occupied rows and columns, centroid) and their sum. Baseline measured in this run
+(best of 3 runs of 10 frames): the same image rendered the straightforward way, every
+pixel's signal and a normal per pixel (``region_of_interest=False``). Target: render +
+navigation <= 3 ms a frame (the paper captures at 25 Hz, 40 ms a frame). Timed twice: with
+OpenCV's default worker threads and with one (on a frame this small the threads mostly add
+synchronisation, and on a busy 2-core machine they wait for each other); only the
+navigation calls OpenCV.
 """
 
 import cv2

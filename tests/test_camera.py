@@ -8,6 +8,7 @@ import pytest
 from pydantic import ValidationError
 from scipy.stats import norm
 
+from plain_python import run_plain
 from uuvtwin.core.sensors.camera import (
     CameraSettings,
     ImageNavSettings,
@@ -52,20 +53,22 @@ def _on_axis(range_m: float) -> np.ndarray:
     return np.array([-range_m, 0.0, DEPTH])
 
 
+def _on_axis_frame(range_m: float, seed: int, optics: OpticsParams = OPTICS) -> np.ndarray:
+    """The camera looking north at the light ``range_m`` ahead on the dock's axis."""
+    return render(
+        _on_axis(range_m),
+        R_NORTH,
+        LIGHT,
+        AXIS_WEST,
+        DEPTH,
+        CAM,
+        optics,
+        np.random.default_rng(seed),
+    )
+
+
 def _detections(range_m: float, seeds: range, optics: OpticsParams = OPTICS) -> float:
-    hits = 0
-    for seed in seeds:
-        image = render(
-            _on_axis(range_m),
-            R_NORTH,
-            LIGHT,
-            AXIS_WEST,
-            DEPTH,
-            CAM,
-            optics,
-            np.random.default_rng(seed),
-        )
-        hits += int(image_navigation(image, CAM)[VALID])
+    hits = sum(int(image_navigation(_on_axis_frame(range_m, s, optics), CAM)[VALID]) for s in seeds)
     return hits / len(seeds)
 
 
@@ -343,17 +346,90 @@ def test_otsu_alone_splits_pure_noise() -> None:
     assert m[THRESHOLD] == pytest.approx(m[BACKGROUND] + settings.navigation.noise_k * m[NOISE])
 
 
+def test_threshold_is_opencv_s_otsu() -> None:
+    """The pipeline counts its own histogram and runs Otsu's search itself: the threshold is
+    still the one cv2.threshold finds, on smoothed frames and on raw images of any spread."""
+    w = cv2.getGaussianKernel(7, CAM.navigation.smoothing_sigma).ravel()
+    for range_m in (3.0, 10.0, 20.0, 30.0, 45.0):
+        image = _on_axis_frame(range_m, 1)
+        smooth = cv2.sepFilter2D(image, cv2.CV_32F, w, w, borderType=cv2.BORDER_REPLICATE)
+        otsu, _ = cv2.threshold(
+            cv2.convertScaleAbs(smooth), 0, 255, cv2.THRESH_BINARY | cv2.THRESH_OTSU
+        )
+        m = image_navigation(image, CAM)
+        floor = m[BACKGROUND] + CAM.navigation.noise_k * m[NOISE]
+        assert m[THRESHOLD] == max(otsu, floor)
+        if range_m <= 20.0:
+            assert otsu > floor  # the light's own level, not the floor's
+    raw = CAM.model_copy(update={"navigation": ImageNavSettings(smoothing_sigma=0.0)})
+    rng = np.random.default_rng(2)
+    for _ in range(100):
+        noise = rng.normal(rng.uniform(0.0, 255.0), rng.uniform(0.1, 60.0), (480, 640))
+        image = np.clip(np.rint(noise), 0, 255).astype(np.uint8)
+        image[rng.random(image.shape) < rng.uniform(0.0, 0.3)] = rng.integers(0, 256)
+        otsu, _ = cv2.threshold(image, 0, 255, cv2.THRESH_BINARY | cv2.THRESH_OTSU)
+        m = image_navigation(image, raw)
+        assert m[THRESHOLD] == max(otsu, m[BACKGROUND] + raw.navigation.noise_k * m[NOISE])
+
+
 def test_a_seed_reproduces_the_frame() -> None:
-    a = render(
-        _on_axis(30.0), R_NORTH, LIGHT, AXIS_WEST, DEPTH, CAM, OPTICS, np.random.default_rng(9)
-    )
-    b = render(
-        _on_axis(30.0), R_NORTH, LIGHT, AXIS_WEST, DEPTH, CAM, OPTICS, np.random.default_rng(9)
-    )
-    c = render(
-        _on_axis(30.0), R_NORTH, LIGHT, AXIS_WEST, DEPTH, CAM, OPTICS, np.random.default_rng(10)
-    )
+    a = _on_axis_frame(30.0, 9)
+    b = _on_axis_frame(30.0, 9)
+    c = _on_axis_frame(30.0, 10)
     assert a.dtype == np.uint8 and a.shape == (480, 640)
     assert np.array_equal(a, b)
     assert not np.array_equal(a, c)
     assert image_navigation(a, CAM)[AREA] > CAM.navigation.min_area
+
+
+def test_labelling_the_occupied_lines_finds_the_whole_frame_areas() -> None:
+    """The bright areas are labelled on the occupied rows and columns only: the same largest
+    area and centroid as labelling the whole frame, with areas touching diagonally (one
+    area), one empty column or row apart (two) and at the frame's edges."""
+    settings = CAM.model_copy(update={"navigation": ImageNavSettings(smoothing_sigma=0.0)})
+    shape = np.zeros((480, 640), bool)
+    shape[100:105, 200:205] = True  # 25 px
+    shape[105:110, 205:210] = True  # 25 px, touching the first at one corner
+    shape[100:106, 211:217] = True  # 36 px, one empty column away
+    shape[107:113, 211:217] = True  # 36 px, one empty row below that
+    shape[0:7, 633:640] = True  # 49 px in the corner
+    rng = np.random.default_rng(7)
+    for k in range(10):
+        specks = rng.random(shape.shape) < 0.002 * k
+        image = np.where(shape | specks, 250, 30).astype(np.uint8)
+        m = image_navigation(image, settings)
+        floor = m[BACKGROUND] + settings.navigation.noise_k * m[NOISE]
+        _, _, stats, centroids = cv2.connectedComponentsWithStats(
+            (image > floor).view(np.uint8), connectivity=8
+        )
+        best = int(np.argmax(stats[1:, cv2.CC_STAT_AREA])) + 1
+        assert m[VALID] == 1.0
+        assert m[AREA] == stats[best, cv2.CC_STAT_AREA]
+        assert (m[U], m[V]) == pytest.approx(tuple(centroids[best]), abs=1e-9)
+        if k == 0:
+            assert m[AREA] == 50 and (m[U], m[V]) == (204.5, 104.5)
+
+
+_TWIN = """
+import hashlib, json
+import numpy as np
+from uuvtwin.core.sensors.camera import CameraSettings, render
+from uuvtwin.core.sensors.image_nav import image_navigation
+from uuvtwin.core.sensors.optics import DockLight, WaterOptics, compile_optics
+settings = CameraSettings(width=160, height=120)
+optics = compile_optics(WaterOptics(), DockLight())
+rng = np.random.default_rng(3)
+out = []
+for r, depth in ((5.0, 25.0), (20.0, 5.0), (30.0, 60.0)):
+    frame = render(np.array([-r, 0.0, 25.0]), np.eye(3), np.array([0.0, 0.0, 25.0]),
+                   np.array([-1.0, 0.0, 0.0]), depth, settings, optics, rng)
+    out.append([hashlib.sha256(frame.tobytes()).hexdigest()]
+               + [float(v).hex() for v in image_navigation(frame, settings)])
+print(json.dumps(out))
+"""
+
+
+def test_compiled_and_plain_cameras_are_identical() -> None:
+    compiled = run_plain(_TWIN, compiled=True)
+    assert compiled == run_plain(_TWIN)
+    assert [float.fromhex(row[1 + VALID]) for row in compiled] == [1.0, 1.0, 1.0]

@@ -28,9 +28,12 @@ as the paper's does (Sec. 4.1).
 signal is at least ``ROI_EPSILON`` DN above the background. Everywhere else the background is
 uniform, and its pixels are drawn from their exact 8-bit distribution (rounded, clipped
 Gaussian) by inverse-CDF lookup of a 16-bit uniform per pixel (of which most pixels need
-only the high byte), several times faster than drawing a normal per pixel. Probabilities
+only the high byte: one compiled pass looks the high bytes up and lists the few pixels that
+need their low byte too), several times faster than drawing a normal per pixel. Probabilities
 below 2⁻¹⁶ per pixel are lost that way, i.e. the Gaussian's tails beyond ≈ 4.3 σ; a real
-sensor's tails are not Gaussian anyway.
+sensor's tails are not Gaussian anyway. The normals of the region of interest and of the
+snow's pixels have the same resolution: the 2¹⁶ equally likely quantiles of the standard
+normal, looked up by a 16-bit uniform.
 ``region_of_interest=False`` renders the same image the straightforward way (the baseline of
 bench/bench_camera.py; with ``noise=False`` both give the same expected image to within
 1 DN, tested).
@@ -39,11 +42,11 @@ bench/bench_camera.py; with ``noise=False`` both give the same expected image to
 import math
 from typing import NamedTuple
 
-import cv2
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
-from scipy.special import ndtr
+from scipy.special import ndtr, ndtri
 
+from uuvtwin.core._jit import jit
 from uuvtwin.core.sensors.optics import (
     OpticsParams,
     ambient_radiance,
@@ -62,6 +65,10 @@ Vec3 = tuple[float, float, float]
 ROI_EPSILON = 0.02
 """DN; beyond the region of interest the light adds less than this to any pixel."""
 _LUT_BITS = 16
+_NORMAL_QUANTILES = ndtri((np.arange(1 << _LUT_BITS) + 0.5) / (1 << _LUT_BITS))
+"""The standard normal's 2¹⁶ quantiles of equal probability: a normal draw by lookup of a
+16-bit uniform, at the background's resolution, about three times faster than
+``standard_normal``."""
 
 
 class ImageNavSettings(BaseModel):
@@ -354,38 +361,76 @@ def _add_spot(signal: np.ndarray, row0: int, col0: int, spot: LightSpot) -> None
 
 
 class Snow(NamedTuple):
-    """Marine-snow specks of one frame, as flat pixel lists."""
+    """Marine snow of one frame: the pixels it falls on and its electrons there."""
 
-    rows: np.ndarray
-    cols: np.ndarray
+    pixels: np.ndarray
+    """flat indices into the image, each once (overlapping specks are summed)."""
     electrons: np.ndarray
+
+
+@jit
+def _integrate_specks(
+    x: np.ndarray,
+    y: np.ndarray,
+    sigma: np.ndarray,
+    total: np.ndarray,
+    reach: int,
+    width: int,
+    height: int,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Each speck's Gaussian (centre x, y, σ, ``total`` electrons) integrated over the pixels
+    of its window, ±``reach`` around its centre pixel and inside the image, and summed per
+    pixel: (flat indices, ascending, each once; electrons)."""
+    m = 2 * reach + 1
+    flat = np.empty(x.size * m * m, dtype=np.int64)
+    e = np.empty(x.size * m * m)
+    share_x = np.empty(m)
+    share_y = np.empty(m)
+    k = 0
+    for i in range(x.size):
+        col0 = int(np.rint(x[i])) - reach
+        row0 = int(np.rint(y[i])) - reach
+        scale = math.sqrt(2.0) * sigma[i]
+        for j in range(m):  # pixel p spans [p − ½, p + ½]
+            dx = col0 + j - x[i]
+            dy = row0 + j - y[i]
+            share_x[j] = 0.5 * (math.erf((dx + 0.5) / scale) - math.erf((dx - 0.5) / scale))
+            share_y[j] = 0.5 * (math.erf((dy + 0.5) / scale) - math.erf((dy - 0.5) / scale))
+        for a in range(m):
+            row = row0 + a
+            if 0 <= row < height:
+                for b in range(m):
+                    col = col0 + b
+                    if 0 <= col < width:
+                        flat[k] = row * width + col
+                        e[k] = total[i] * share_y[a] * share_x[b]
+                        k += 1
+    order = np.argsort(flat[:k], kind="mergesort")  # stable: the same sums, compiled or not
+    pixels = np.empty(k, dtype=np.int64)
+    electrons = np.zeros(k)
+    u = -1
+    for j in range(k):
+        pixel = flat[order[j]]
+        if u < 0 or pixel != pixels[u]:
+            u += 1
+            pixels[u] = pixel
+        electrons[u] += e[order[j]]
+    return pixels[: u + 1], electrons[: u + 1]
 
 
 def _marine_snow(settings: CameraSettings, bg_e: float, rng: np.random.Generator) -> Snow:
     """Draw the frame's specks: count, place, size, brightness; integrate each over pixels."""
     n = int(rng.poisson(settings.snow_per_frame))
-    w, h = settings.width, settings.height
-    x = rng.uniform(-0.5, w - 0.5, n)
-    y = rng.uniform(-0.5, h - 0.5, n)
+    x = rng.uniform(-0.5, settings.width - 0.5, n)
+    y = rng.uniform(-0.5, settings.height - 0.5, n)
     sigma = rng.uniform(settings.snow_sigma_min, settings.snow_sigma_max, n)
     contrast = rng.uniform(settings.snow_contrast_min, settings.snow_contrast_max, n)
     total = contrast * bg_e * 2.0 * math.pi * sigma * sigma
     reach = math.ceil(3.0 * settings.snow_sigma_max)
-    k = np.arange(-reach, reach + 1)
-    cols = np.rint(x)[:, None] + k[None, :]  # (n, m)
-    rows = np.rint(y)[:, None] + k[None, :]
-    fx = ndtr((cols + 0.5 - x[:, None]) / sigma[:, None]) - ndtr(
-        (cols - 0.5 - x[:, None]) / sigma[:, None]
-    )
-    fy = ndtr((rows + 0.5 - y[:, None]) / sigma[:, None]) - ndtr(
-        (rows - 0.5 - y[:, None]) / sigma[:, None]
-    )
-    e = total[:, None, None] * fy[:, :, None] * fx[:, None, :]
-    rr = np.broadcast_to(rows[:, :, None], e.shape).ravel().astype(np.intp)
-    cc = np.broadcast_to(cols[:, None, :], e.shape).ravel().astype(np.intp)
-    e = e.ravel()
-    keep = (rr >= 0) & (rr < h) & (cc >= 0) & (cc < w) & (e > 0.0)
-    return Snow(rr[keep], cc[keep], e[keep])
+    return Snow(*_integrate_specks(x, y, sigma, total, reach, settings.width, settings.height))
+
+
+_NO_SNOW = Snow(np.zeros(0, dtype=np.int64), np.zeros(0))
 
 
 def _to_dn(signal: np.ndarray, settings: CameraSettings, z: np.ndarray | None) -> np.ndarray:
@@ -410,6 +455,42 @@ def background_lut(mean_dn: float, sigma_dn: float) -> np.ndarray:
     return np.repeat(np.arange(256, dtype=np.uint8), counts)
 
 
+def _random_bytes(rng: np.random.Generator, n: int) -> np.ndarray:
+    """(n,) uint8 uniform: whole 64-bit draws, about twice as fast as ``rng.bytes``."""
+    return rng.integers(0, 1 << 64, -(-n // 8), dtype=np.uint64).view(np.uint8)[:n]
+
+
+@jit
+def _lookup_cells(
+    high: np.ndarray, first: np.ndarray, mixed: np.ndarray, image: np.ndarray, at: np.ndarray
+) -> int:
+    """image = first[high], pixel by pixel; the indices of the pixels that fell in a mixed
+    cell go to ``at``, and their count is returned (one pass, where numpy takes three)."""
+    m = 0
+    for i in range(high.size):
+        cell = high[i]
+        image[i] = first[cell]
+        if mixed[cell]:
+            at[m] = i
+            m += 1
+    return m
+
+
+@jit
+def _resolve_cells(
+    image: np.ndarray, high: np.ndarray, at: np.ndarray, low: np.ndarray, cells: np.ndarray
+) -> None:
+    """The pixels listed in ``at`` take their DN from their cell's row, at their low byte."""
+    for j in range(at.size):
+        i = at[j]
+        image[i] = cells[high[i], low[j]]
+
+
+def _standard_normals(rng: np.random.Generator, n: int) -> np.ndarray:
+    """(n,) standard normal, to 2⁻¹⁶ in probability (the tails beyond ≈ 4.3 σ are lost)."""
+    return _NORMAL_QUANTILES[_random_bytes(rng, 2 * n).view(np.uint16)]
+
+
 def _background(
     bg_e: float, settings: CameraSettings, rng: np.random.Generator | None
 ) -> np.ndarray:
@@ -424,15 +505,14 @@ def _background(
         return np.full((h, w), int(np.rint(np.clip(mean_dn, 0.0, 255.0))), dtype=np.uint8)
     sigma_dn = settings.gain * math.sqrt(s + settings.read_noise**2)
     cells = background_lut(mean_dn, sigma_dn).reshape(256, 256)  # [high byte, low byte]
-    first = np.ascontiguousarray(cells[:, 0])
-    mixed = (cells[:, 0] != cells[:, -1]).astype(np.uint8)
-    high = np.frombuffer(rng.bytes(h * w), dtype=np.uint8).reshape(h, w)
-    image = cv2.LUT(high, first)
-    if mixed.any():
-        where = np.flatnonzero(cv2.LUT(high, mixed).view(bool))  # 0/1 bytes as bools: fast
-        low = np.frombuffer(rng.bytes(where.size), dtype=np.uint8)
-        image.ravel()[where] = cells[high.ravel()[where], low]
-    return image
+    high = _random_bytes(rng, h * w)
+    image = np.empty(h * w, dtype=np.uint8)
+    at = np.empty(h * w, dtype=np.int64)
+    m = _lookup_cells(
+        high, np.ascontiguousarray(cells[:, 0]), cells[:, 0] != cells[:, -1], image, at
+    )
+    _resolve_cells(image, high, at[:m], _random_bytes(rng, m), cells)
+    return image.reshape(h, w)
 
 
 def render(
@@ -467,7 +547,7 @@ def render(
         return _render_full(bg_e, spot, settings, rng if noise else None)
 
     image = _background(bg_e, settings, rng if noise else None)
-    snow = _marine_snow(settings, bg_e, rng) if noise else None
+    snow = _marine_snow(settings, bg_e, rng) if noise else _NO_SNOW
 
     # the region of interest: where the light adds at least ROI_EPSILON DN
     r0 = r1 = c0 = c1 = 0
@@ -480,22 +560,18 @@ def render(
         c1 = min(math.ceil(spot.u + du) + 1, w)
         r0 = max(math.floor(spot.v - dv), 0)
         r1 = min(math.ceil(spot.v + dv) + 1, h)
+    rows, cols = np.divmod(snow.pixels, w)
+    in_roi = (rows >= r0) & (rows < r1) & (cols >= c0) & (cols < c1)
     if spot is not None and r1 > r0 and c1 > c0:
         signal = np.full((r1 - r0, c1 - c0), bg_e)
         _add_spot(signal, r0, c0, spot)
-        if snow is not None:
-            inside = (snow.rows >= r0) & (snow.rows < r1) & (snow.cols >= c0) & (snow.cols < c1)
-            np.add.at(
-                signal, (snow.rows[inside] - r0, snow.cols[inside] - c0), snow.electrons[inside]
-            )
-            snow = Snow(snow.rows[~inside], snow.cols[~inside], snow.electrons[~inside])
-        z = rng.standard_normal(signal.shape) if noise else None
+        signal[rows[in_roi] - r0, cols[in_roi] - c0] += snow.electrons[in_roi]
+        z = _standard_normals(rng, signal.size).reshape(signal.shape) if noise else None
         image[r0:r1, c0:c1] = _to_dn(signal, settings, z)
-    if snow is not None and snow.rows.size:
-        flat = snow.rows * w + snow.cols
-        pixels, where = np.unique(flat, return_inverse=True)
-        e = bg_e + np.bincount(where, weights=snow.electrons)
-        image.ravel()[pixels] = _to_dn(e, settings, rng.standard_normal(pixels.size))
+    out = ~in_roi
+    if out.any():
+        e = bg_e + snow.electrons[out]
+        image.ravel()[snow.pixels[out]] = _to_dn(e, settings, _standard_normals(rng, e.size))
     return image
 
 
@@ -512,5 +588,5 @@ def _render_full(
     if rng is None:
         return _to_dn(signal, settings, None)
     snow = _marine_snow(settings, bg_e, rng)
-    np.add.at(signal, (snow.rows, snow.cols), snow.electrons)
+    signal.ravel()[snow.pixels] += snow.electrons
     return _to_dn(signal, settings, rng.standard_normal(signal.shape))

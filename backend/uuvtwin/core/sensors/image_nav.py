@@ -6,12 +6,14 @@ The paper's pipeline, with OpenCV:
    the raw image, but pixel noise breaks a faint light into fragments that the area filter
    then discards, and the smoothing, about as wide as a distant light's blur, favours the
    light over the sub-pixel marine snow);
-2. Otsu's threshold (eqs. 38–39, ``cv2.threshold`` with ``THRESH_OTSU``) on the smoothed
-   image, never below the noise floor (below);
+2. Otsu's threshold (eqs. 38–39, as ``cv2.threshold`` with ``THRESH_OTSU`` finds it, below)
+   on the smoothed image rounded to 8 bits, never below the noise floor (below);
 3. removal of connected bright areas smaller than ``min_area`` (marine snow, noise): the
    bright areas are the connected pixels above the noise floor, and the light is the largest
    (hysteresis: an area is judged by its whole extent above the noise, because at Otsu's level
-   a bright compact light at 30 m is a core no bigger than two touching specks);
+   a bright compact light at 30 m is a core no bigger than two touching specks), labelled by
+   ``cv2.connectedComponentsWithStats`` (8-connected) on the frame's occupied rows and
+   columns only (below);
 4. the centroid (eq. 40, every pixel weighted 1) of the light's pixels above Otsu's
    threshold, its bright core, which neither snow touching its faint rim nor the frame's
    edge cutting its glow can pull aside;
@@ -35,6 +37,16 @@ reaches, σ scaled by the smoothing kernel's noise gain. A light whose smoothed 
 clear the floor over ``min_area`` pixels is not detected: that, and nothing else, sets the
 camera's range.
 
+**Speed.** The bright pixels are few (the light, the specks that clear the floor): the rows
+and the columns that hold one are a small part of the frame. No area crosses an empty row or
+column, so the areas are labelled on the occupied ones alone, with one empty line kept after
+each run of occupied lines to keep the runs apart: the same areas as the whole frame's
+(tested), for a labelling pass that costs next to nothing. The histograms (Otsu's, the
+background's) are counted by a compiled loop into eight partial histograms, because a
+frame's pixels crowd into two or three bins and OpenCV's single histogram makes each count
+wait for the last; Otsu's search over the 256 bins is OpenCV's, step for step, so the
+threshold is the one ``cv2.threshold`` returns (tested).
+
 Pixel coordinates are OpenCV's: pixel (u, v) = (column, row), its centre at the integers,
 so the image centre is ((W − 1)/2, (H − 1)/2).
 """
@@ -45,6 +57,7 @@ import cv2
 import numpy as np
 from scipy.special import ndtri
 
+from uuvtwin.core._jit import jit
 from uuvtwin.core.sensors.camera import CameraSettings, camera_geometry, vertical_fov
 
 FIELDS: tuple[str, ...] = (
@@ -71,9 +84,53 @@ T, VALID, U, V, BEARING_H, BEARING_V, AREA, PEAK, THRESHOLD, BACKGROUND, NOISE =
 _FIT_RANGE = (1e-3, 0.9)
 """Cumulative shares of the histogram fitted: the dark side and the middle, which neither the
 light nor the snow reaches (both only add pixels above the background)."""
+_FLT_EPSILON = float(np.finfo(np.float32).eps)
+"""OpenCV's Otsu skips the levels that leave a class with less than this share of pixels."""
 UNRESOLVED_SIGMA = 0.25
 """DN; when the noise is too small for two histogram edges inside the fit range, it is at
 most about this, and the floor uses it."""
+
+
+@jit
+def _histogram(image: np.ndarray) -> np.ndarray:
+    """(256,) pixel counts of an 8-bit image. Most pixels of a frame share two or three
+    bins, and one histogram would make each count wait for the one before (OpenCV's Otsu and
+    calcHist do, at about twice the cost): eight histograms take the columns in turn."""
+    parts = np.zeros((8, 256), dtype=np.int64)
+    for r in range(image.shape[0]):
+        for c in range(image.shape[1]):
+            parts[c & 7, image[r, c]] += 1
+    return parts.sum(axis=0)
+
+
+@jit
+def _otsu(counts: np.ndarray) -> float:
+    """Otsu's threshold (eqs. 38–39) of a 256-bin histogram: the level k that maximises the
+    between-class variance of (≤ k, > k), searched as ``cv2.threshold`` with ``THRESH_OTSU``
+    does (the same sums in the same order, so the same threshold, tested)."""
+    scale = 1.0 / counts.sum()
+    mu = 0.0
+    for i in range(256):
+        mu += i * float(counts[i])
+    mu *= scale
+    mu1 = 0.0
+    q1 = 0.0
+    best_sigma = 0.0
+    best = 0.0
+    for i in range(256):
+        p = counts[i] * scale
+        mu1 *= q1
+        q1 += p
+        q2 = 1.0 - q1
+        if min(q1, q2) < _FLT_EPSILON or max(q1, q2) > 1.0 - _FLT_EPSILON:
+            continue
+        mu1 = (mu1 + i * p) / q1
+        mu2 = (mu - q1 * mu1) / q2
+        sigma = q1 * q2 * (mu1 - mu2) * (mu1 - mu2)
+        if sigma > best_sigma:
+            best_sigma = sigma
+            best = float(i)
+    return best
 
 
 def background_statistics(image: np.ndarray) -> tuple[float, float]:
@@ -84,15 +141,17 @@ def background_statistics(image: np.ndarray) -> tuple[float, float]:
     cumulative histogram is a straight line in the edge, of slope 1/σ. The interpolated
     median and quantiles would instead be biased by the rounding when σ is near 1 DN.
     """
-    sample = np.ascontiguousarray(image[::2, ::2])  # a quarter of the pixels is plenty
-    counts = cv2.calcHist([sample], [0], None, [256], [0, 256]).ravel()
-    cdf = np.cumsum(counts[:-1]) / sample.size
-    edges = np.arange(255) + 0.5
-    fit = (cdf > _FIT_RANGE[0]) & (cdf < _FIT_RANGE[1])
-    if np.count_nonzero(fit) >= 2:
-        slope, intercept = np.polyfit(edges[fit], ndtri(cdf[fit]), 1)
+    sample = image[::2, ::2]  # a quarter of the pixels is plenty
+    cdf = np.cumsum(_histogram(sample)[:-1]) / sample.size
+    fit = np.flatnonzero((cdf > _FIT_RANGE[0]) & (cdf < _FIT_RANGE[1]))
+    if fit.size >= 2:
+        # the least-squares line in closed form: np.polyfit costs as much as the histogram
+        edges = fit + 0.5
+        probit = ndtri(cdf[fit])
+        dx = edges - edges.mean()
+        slope = float(np.dot(dx, probit) / np.dot(dx, dx))
         if slope > 0.0:
-            return float(-intercept / slope), float(1.0 / slope)
+            return float(edges.mean() - probit.mean() / slope), 1.0 / slope
     # the noise fits in a bin or two: the level is the median bin's, the σ a small bound
     k = int(np.searchsorted(cdf, 0.5))
     below = cdf[k - 1] if k > 0 else 0.0
@@ -105,6 +164,16 @@ def background_statistics(image: np.ndarray) -> tuple[float, float]:
 def _kernel(sigma: float) -> np.ndarray:
     size = 2 * math.ceil(3.0 * sigma) + 1
     return cv2.getGaussianKernel(size, sigma).ravel()
+
+
+def _kept_lines(line_max: np.ndarray) -> np.ndarray:
+    """Indices of the rows (or columns) holding a bright pixel, each run of them followed by
+    one empty line: that line keeps the runs either side apart once the other empty lines
+    are dropped."""
+    occupied = line_max.ravel() > 0
+    keep = occupied.copy()
+    keep[1:] |= occupied[:-1]
+    return np.flatnonzero(keep)
 
 
 def image_navigation(image: np.ndarray, settings: CameraSettings, t: float = 0.0) -> np.ndarray:
@@ -122,9 +191,7 @@ def image_navigation(image: np.ndarray, settings: CameraSettings, t: float = 0.0
     background, sigma_raw = background_statistics(image)
     if nav.smoothing_sigma > 0.0:
         w = _kernel(nav.smoothing_sigma)
-        smooth = cv2.sepFilter2D(
-            image.astype(np.float32), cv2.CV_32F, w, w, borderType=cv2.BORDER_REPLICATE
-        )  # converting first is faster than letting the filter convert
+        smooth = cv2.sepFilter2D(image, cv2.CV_32F, w, w, borderType=cv2.BORDER_REPLICATE)
         smooth8 = cv2.convertScaleAbs(smooth)
         gain = float(np.sum(w * w))  # σ of white noise after the 2-D kernel, per σ before
     else:
@@ -133,35 +200,34 @@ def image_navigation(image: np.ndarray, settings: CameraSettings, t: float = 0.0
         gain = 1.0
     noise = gain * math.sqrt(sigma_raw**2 + 1.0 / 12.0)  # the raw rounding is noise too
     floor = background + nav.noise_k * noise
-    otsu, _ = cv2.threshold(smooth8, 0, 255, cv2.THRESH_BINARY | cv2.THRESH_OTSU)
-    threshold = max(float(otsu), floor)
+    threshold = max(_otsu(_histogram(smooth8)), floor)
     out[THRESHOLD] = threshold
     out[BACKGROUND] = background
     out[NOISE] = noise
 
     # areas are judged by their whole extent above the noise (hysteresis): at Otsu's level a
     # bright compact light at 30 m is a core no bigger than two touching specks
-    above_noise = smooth > floor
-    n, labels = cv2.connectedComponents(above_noise.view(np.uint8), connectivity=8)
-    if n < 2:
+    above_noise = (smooth > floor).view(np.uint8)
+    # no area crosses an empty column or row, and the bright pixels are few: the areas are
+    # labelled on the occupied columns and rows alone, a small fraction of the frame
+    cols = _kept_lines(above_noise.max(axis=0))
+    if cols.size == 0:
         return out
-    # the bright pixels are few: their areas from their labels, not from a full-frame pass
-    # (connectedComponentsWithStats costs several times as much)
-    bright = np.flatnonzero(above_noise)
-    bright_labels = labels.ravel()[bright]
-    areas = np.bincount(bright_labels, minlength=n)
-    best = int(np.argmax(areas[1:])) + 1
-    area = int(areas[best])
+    rows = _kept_lines(above_noise.max(axis=1))
+    compact = above_noise[rows][:, cols]
+    _, labels, stats, _ = cv2.connectedComponentsWithStats(compact, connectivity=8)
+    best = int(np.argmax(stats[1:, cv2.CC_STAT_AREA])) + 1
+    area = int(stats[best, cv2.CC_STAT_AREA])
     if area < nav.min_area:
         return out
-    pixels = bright[bright_labels == best]
-    values = smooth.ravel()[pixels]
-    core = pixels[values > threshold]
-    if core.size == 0:  # Otsu split off something brighter elsewhere: the whole area
-        core = pixels
-    rows, cols = np.divmod(core, image.shape[1])
-    u = float(cols.mean())  # eq. 40: every pixel of the binarised light weighs 1
-    v = float(rows.mean())
+    r, c = np.nonzero(labels == best)
+    light_rows, light_cols = rows[r], cols[c]
+    values = smooth[light_rows, light_cols]
+    core = values > threshold
+    if not core.any():  # Otsu split off something brighter elsewhere: the whole area
+        core[:] = True
+    u = float(light_cols[core].mean())  # eq. 40: every pixel of the binarised light weighs 1
+    v = float(light_rows[core].mean())
     out[VALID] = 1.0
     out[U] = u
     out[V] = v
