@@ -4,6 +4,7 @@ One server serves most tests (starting one costs seconds); the crash test kills 
 """
 
 import asyncio
+import contextlib
 import itertools
 import json
 import socket
@@ -158,6 +159,32 @@ def test_share_token_cannot_control_and_missing_token_is_401(server: Server) -> 
     hello, _ = asyncio.run(_frames(f"{server.ws}/api/sessions/{id}/stream?token={owner}", 0.2))
     assert hello["access"] == "owner"
     assert server.request("GET", "/s/not-a-token")[0] == 404
+
+
+def test_a_watcher_joining_a_paused_session_sees_where_it_stands(server: Server) -> None:
+    c = server.create(seed=6, public=True)
+    id, owner = c["session"]["id"], c["owner_token"]
+    _wait_running(server, id, 1.0)
+    url = f"{server.ws}/api/sessions/{id}/stream"
+
+    async def watch_the_pause() -> list[dict[str, Any]]:
+        async with websockets.connect(url, max_size=None) as ws:
+            await ws.recv()  # hello
+            status, info = await asyncio.to_thread(server.control, id, owner, action="pause")
+            assert status == 200 and info["state"] == "paused"
+            seen = []
+            with contextlib.suppress(TimeoutError):
+                while True:
+                    m = json.loads(await asyncio.wait_for(ws.recv(), 1.0))
+                    if m["type"] == "frame":
+                        seen.append(m)
+            return seen
+
+    before = asyncio.run(watch_the_pause())
+    hello, after = asyncio.run(_frames(url, 1.0))
+    assert hello["type"] == "hello" and hello["session"]["state"] == "paused"
+    # the frame the clock stopped at, and only that: nothing moves while paused
+    assert [m for m in after if m["type"] == "frame"] == [before[-1]]
 
 
 def test_a_private_session_refuses_a_stream_without_token(server: Server) -> None:
@@ -362,13 +389,14 @@ def test_recording_is_mcap_with_foxglove_schemas_and_replay_seeks(server: Server
             status, info = await asyncio.to_thread(server.control, rid, rowner, action="seek", t=t)
             assert status == 200 and abs(info["t"] - t) < 1e-9
             while True:
-                m = json.loads(await ws.recv())
-                if m["type"] == "frame":
+                # a frame within a step before t: the seek's (the session's newest frame
+                # before it, queued with the hello, is elsewhere)
+                m = json.loads(await asyncio.wait_for(ws.recv(), 5.0))
+                if m["type"] == "frame" and t - 0.02 - 1e-9 <= m["t"] <= t:
                     return m
 
     for t in (31.37, 5.0, 39.9):
-        frame = asyncio.run(seek_to(t))
-        assert t - 0.02 - 1e-9 <= frame["t"] <= t
+        assert asyncio.run(seek_to(t))["type"] == "frame"
     status, body = server.control(rid, rowner, action="seek", t=1e6)
     assert status == 200 and body["t"] == pytest.approx(body["duration"])
     status, body = server.control(id, owner, action="seek", t=1.0)

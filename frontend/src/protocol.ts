@@ -731,7 +731,7 @@ export interface SessionInfo {
   /** scenario preset or recording name */
   scenario: string;
   seed: number | null;
-  state: "running" | "paused" | "finished" | "failed";
+  state: "starting" | "running" | "paused" | "finished" | "failed";
   /** time factor: simulated seconds per wall second */
   speed: number;
   /** s, the session's time now */

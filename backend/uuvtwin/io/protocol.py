@@ -24,7 +24,9 @@ Vec3 = tuple[float, float, float]
 SENSORS = ("ins", "dvl", "depth", "gps", "usbl", "camera", "photodetector")
 """The sensors whose validity and age each frame reports, in display order."""
 SourceKind = Literal["simulated", "replay", "live"]
-SessionState = Literal["running", "paused", "finished", "failed"]
+SessionState = Literal["starting", "running", "paused", "finished", "failed"]
+"""starting: running, but its first frame is still being made (on a cold cache the first
+flight compiles the simulation's kernels, a minute or two)."""
 
 
 class Message(BaseModel):

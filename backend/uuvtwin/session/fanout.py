@@ -41,6 +41,13 @@ class Watcher:
         self.frames.append(text)
         self.wake.set()
 
+    def show_frame(self, text: str) -> None:
+        """A frame that goes out whatever the rate: the one to look at while the clock
+        stands still (joining a paused session, a seek, a session's last frame)."""
+        if not self.frames or self.frames[-1] is not text:
+            self.frames.append(text)
+            self.wake.set()
+
     def send(self, message: str | bytes) -> None:
         self.messages.append(message)
         self.wake.set()

@@ -137,6 +137,8 @@ class Session:
         self._task: asyncio.Task[None] | None = None
         self._scene: dict[str, Any] | None = None
         self._last_capture = -math.inf
+        self._last_frame: str | None = None
+        """The newest frame sent, for a watcher who joins while the clock stands still."""
         self._on_change = on_change
         self.start_ns = time.time_ns()
 
@@ -191,7 +193,9 @@ class Session:
             return "failed"
         if self.source.finished:
             return "finished"
-        return "paused" if self.clock.paused else "running"
+        if self.clock.paused:
+            return "paused"
+        return "starting" if self._last_frame is None and self.source.t == 0.0 else "running"
 
     def info(self) -> dict[str, Any]:
         return {
@@ -264,24 +268,23 @@ class Session:
 
     async def _advance(self, n: int, force_last: bool = False) -> None:
         async with self._lock:
-            want_camera = any(w.camera for w in self.watchers)
+            want_camera = self._camera_watched()
             result = await asyncio.to_thread(self._work, n, want_camera)
         frames, events, images = result
+        first = self._last_frame is None
+        if frames:
+            self._last_frame = frames[-1][1]
+        if first and frames:
+            self._publish_state()  # starting → running
         for t, text in frames:
             for w in self.watchers:
                 w.offer_frame(t, text)
         if force_last and frames:
-            t, text = frames[-1]
             for w in self.watchers:
-                if not w.frames or w.frames[-1] is not text:
-                    w.frames.append(text)
-                    w.wake.set()
+                w.show_frame(frames[-1][1])
         for event in events:
             self._publish_event(event, record=False)
-        for message in images:
-            for w in self.watchers:
-                if w.camera:
-                    w.offer_image(message)
+        self._offer_images(images)
         if self.source.finished:
             async with self._lock:
                 await asyncio.to_thread(self._close_recorder)
@@ -311,13 +314,27 @@ class Session:
                 self._recorder.write_camera(CameraHeader.model_validate(header), jpeg)
         images = []
         if want_camera and src.t - self._last_capture >= 1.0 / self.capture_rate - 1e-9:
-            shot = src.camera()
-            if shot is not None:
-                header, jpeg = shot
-                header["log_time"] = self._ns(header["t"])
-                images.append(camera_message(header, jpeg))
-                self._last_capture = src.t
+            images = self._capture()
         return texts, events, images
+
+    def _capture(self) -> list[bytes]:
+        """The camera image for watchers at the source's time: none or one message."""
+        shot = self.source.camera()
+        if shot is None:
+            return []
+        header, jpeg = shot
+        header["log_time"] = self._ns(header["t"])
+        self._last_capture = self.source.t
+        return [camera_message(header, jpeg)]
+
+    def _camera_watched(self) -> bool:
+        return any(w.camera for w in self.watchers)
+
+    def _offer_images(self, images: list[bytes]) -> None:
+        for message in images:
+            for w in self.watchers:
+                if w.camera:
+                    w.offer_image(message)
 
     def _ns(self, t: float) -> int:
         return self.start_ns + round(t * 1e9)
@@ -350,9 +367,12 @@ class Session:
             self._on_change(self)
 
     def watch(self, access: str, rate: float, t: float | None = None) -> Watcher:
-        """A new watcher, its hello already queued."""
+        """A new watcher, its hello and the newest frame already queued (a paused session's
+        frames would otherwise only come when someone resumes it)."""
         w = Watcher(rate=rate, access=access, next_t=self.source.t)
         w.send(_dumps(self.hello(access, rate)))
+        if self._last_frame is not None:
+            w.show_frame(self._last_frame)
         self.watchers.add(w)
         return w
 
@@ -364,8 +384,7 @@ class Session:
             return
         frame = await asyncio.to_thread(at.frame_at, t)
         if frame is not None:
-            w.frames.append(_dumps(frame.model_dump(mode="json")))
-            w.wake.set()
+            w.show_frame(_dumps(frame.model_dump(mode="json")))
 
     def unwatch(self, w: Watcher) -> None:
         self.watchers.discard(w)
@@ -424,6 +443,7 @@ class Session:
             self.failed = None
             self.events = []
             self._last_capture = -math.inf
+            self._last_frame = None
             await asyncio.to_thread(self._open_run)
         self.clock.anchor(0.0)
         for w in self.watchers:
@@ -438,14 +458,15 @@ class Session:
             raise SessionError("missing_t", "seek: give t, the time in seconds to go to", 422)
         async with self._lock:
             frame = await asyncio.to_thread(seek, t)
+            images = await asyncio.to_thread(self._capture) if self._camera_watched() else []
         self.clock.anchor(self.source.t)
         for w in self.watchers:
             w.rewind(self.source.t)
         if frame is not None:
-            text = _dumps(frame)
+            text = self._last_frame = _dumps(frame)
             for w in self.watchers:
-                w.frames.append(text)
-                w.wake.set()
+                w.show_frame(text)
+        self._offer_images(images)
 
     async def apply(self, parameters: Parameters) -> dict[str, Any]:
         """Change the current's bounds or the autopilot from the next control tick."""
