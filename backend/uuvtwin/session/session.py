@@ -147,6 +147,7 @@ class Session:
     async def start(self) -> None:
         async with self._lock:
             await asyncio.to_thread(self._open_run)
+            await asyncio.to_thread(self._stand)
         self.clock.anchor(self.source.t)
         self._task = asyncio.create_task(self._run(), name=f"session {self.id}")
 
@@ -159,6 +160,14 @@ class Session:
             await asyncio.to_thread(self._close_recorder)
         for w in list(self.watchers):
             w.close()
+
+    def _stand(self) -> None:
+        """A recording has a frame where it stands before it plays: the one a watcher sees."""
+        seek = getattr(self.source, "seek", None)
+        if seek is not None:
+            frame = seek(self.source.t)
+            if frame is not None:
+                self._last_frame = _dumps(frame)
 
     def _open_run(self) -> None:
         """Start a recording for the source's run (simulated sources only: a replay is one)."""
@@ -445,6 +454,7 @@ class Session:
             self._last_capture = -math.inf
             self._last_frame = None
             await asyncio.to_thread(self._open_run)
+            await asyncio.to_thread(self._stand)
         self.clock.anchor(0.0)
         for w in self.watchers:
             w.rewind(0.0)
