@@ -1,0 +1,93 @@
+// A whole docking at 100× with screenshots at the start of mode III and at docking, then its
+// recording replayed: the timeline marks the recorded events and the scrubber moves the
+// scene to the time chosen on it.
+
+import { expect, test } from "@playwright/test";
+import type { Created, RecordingInfo } from "../src/protocol";
+import { SCREENSHOTS, StreamClient, control, createSession, openAsOwner } from "./helpers";
+
+test.describe.configure({ mode: "serial" });
+
+let docked: Created;
+
+test("a docking at 100×: mode III and docked on screen", async ({ page, request }) => {
+  test.setTimeout(240_000);
+  docked = await createSession(request, {
+    name: "e2e docking (seed 1)",
+    speed: 100,
+    overrides: { "environment.current.speed_max": 0.1 },
+  });
+  const client = new StreamClient(docked.session.id, docked.owner_token, 5);
+  await client.opened;
+  await openAsOwner(page, docked);
+  // at 100× mode III lasts a second or two: slow down to 2× just before it, for the picture
+  const lastFrame = () => [...client.frames.values()].pop();
+  await client.waitFor(() => (lastFrame()?.distance_to_dock ?? Infinity) < 65, 180_000, "65 m from the dock");
+  const slow = await control(request, docked.session.id, docked.owner_token, { action: "speed", speed: 2 });
+  expect(slow.status(), await slow.text()).toBe(200);
+  await page.waitForFunction(() => (window.__uuvtwin?.lastFrame?.mode ?? 0) >= 3, null, { timeout: 60_000, polling: 200 });
+  // let the scene, camera view and plots catch up with the stream
+  await page.waitForFunction(() => window.__uuvtwin?.cameraT != null && (window.__uuvtwin?.scene?.t ?? 0) > 0, null, { timeout: 30_000, polling: 200 });
+  await page.waitForTimeout(1500);
+  expect(await page.evaluate(() => window.__uuvtwin!.lastFrame!.mode)).toBeGreaterThanOrEqual(3);
+  await page.screenshot({ path: `${SCREENSHOTS}02-mode-iii.png` });
+  const fast = await control(request, docked.session.id, docked.owner_token, { action: "speed", speed: 100 });
+  expect(fast.status(), await fast.text()).toBe(200);
+  client.close();
+
+  await expect(page.getByTestId("outcome")).toHaveText("docked", { timeout: 180_000 });
+  await expect(page.getByTestId("session-state")).toHaveText("finished");
+  await page.waitForTimeout(1500);
+  await page.screenshot({ path: `${SCREENSHOTS}03-docked.png` });
+  await page.getByTestId("plots-trajectory").click();
+  await page.waitForTimeout(800);
+  await page.screenshot({ path: `${SCREENSHOTS}04-docked-trajectory.png` });
+});
+
+test("the replay scrubber moves the scene to the chosen time", async ({ page, request }) => {
+  test.skip(!docked, "needs the docking run");
+  const name = docked.session.recording!;
+  await expect
+    .poll(async () => ((await (await request.get("/api/recordings")).json()) as RecordingInfo[]).find((r) => r.name === name)?.complete, { timeout: 30_000 })
+    .toBe(true);
+  const res = await request.post(`/api/recordings/${name}/sessions`, { data: { name: "e2e replay" } });
+  expect(res.status()).toBe(201);
+  const replay = (await res.json()) as Created;
+  const client = new StreamClient(replay.session.id, replay.owner_token);
+  await client.opened;
+  await openAsOwner(page, replay);
+  await expect(page.getByTestId("session-state")).toHaveText("paused");
+
+  // the recorded events are on the timeline: the mode changes (into I at the start, then II,
+  // III, IV) and the docking
+  await expect.poll(() => page.locator('.tl-marker[data-kind="mode"]').count()).toBeGreaterThanOrEqual(3);
+  await expect(page.locator('.tl-marker[data-kind="docked"]')).toHaveCount(1);
+
+  // click on the timeline at 60 % of its length, as a person would
+  const track = page.getByTestId("timeline-track");
+  const box = (await track.boundingBox())!;
+  await page.getByTestId("scrubber").click({ position: { x: box.width * 0.6, y: box.height / 2 } });
+  const chosen = Number(await page.getByTestId("scrubber").inputValue());
+  const duration = replay.session.duration!;
+  expect(chosen).toBeGreaterThan(duration * 0.5);
+  expect(chosen).toBeLessThan(duration * 0.7);
+
+  // the server answers the seek with the frame there; the scene draws the vehicle at it
+  await page.waitForFunction((t) => Math.abs((window.__uuvtwin?.scene?.t ?? -1) - t) < 0.05, chosen, { timeout: 20_000 });
+  await client.waitFor(() => [...client.frames.values()].some((f) => Math.abs(f.t - chosen) < 0.05), 20_000, "the seek's frame");
+  const frame = [...client.frames.values()].find((f) => Math.abs(f.t - chosen) < 0.05)!;
+  const drawn = await page.evaluate(() => window.__uuvtwin!.scene!);
+  expect(drawn.truth!.position[0]).toBeCloseTo(frame.truth!.position[0], 3);
+  expect(drawn.truth!.position[1]).toBeCloseTo(frame.truth!.position[1], 3);
+  expect(drawn.truth!.position[2]).toBeCloseTo(frame.truth!.position[2], 3);
+  await expect(page.getByTestId("clock")).toContainText(/\d+:\d\d\.\d/);
+
+  // play moves on from there, pause stops it
+  await page.getByTestId("play-pause").click();
+  await expect(page.getByTestId("session-state")).toHaveText("running");
+  await page.waitForFunction((t) => (window.__uuvtwin?.scene?.t ?? 0) > t + 0.5, chosen, { timeout: 20_000 });
+  await page.getByTestId("play-pause").click();
+  await expect(page.getByTestId("session-state")).toHaveText("paused");
+  await page.screenshot({ path: `${SCREENSHOTS}05-replay.png` });
+  client.close();
+});

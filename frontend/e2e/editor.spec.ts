@@ -1,0 +1,40 @@
+// The fuzzy rule editor against the real server: a rule changed and applied from the editor
+// comes back as a "parameters" event on the timeline, and the session runs with it.
+
+import { expect, test } from "@playwright/test";
+import type { Parameters } from "../src/protocol";
+import { createSession, openAsOwner } from "./helpers";
+
+test("a rule change applied from the editor appears as an event", async ({ page, request }) => {
+  const created = await createSession(request, { name: "e2e editor", speed: 1 });
+  await openAsOwner(page, created);
+
+  await page.getByTestId("open-editor").click();
+  const editor = page.getByTestId("editor");
+  await expect(editor).toBeVisible();
+  await page.getByTestId("rules-tab-heading").click();
+  // ΔKp, e = ZO, ec = NS: the cell where the paper's Table 1 differs from the usual table
+  const cell = page.getByTestId("rule-heading-dkp-3-2");
+  await expect(cell).toHaveValue("PM");
+  await cell.selectOption("PS");
+
+  // a field the pydantic model would refuse is flagged next to it, and Apply waits
+  const eRange = page.locator('[data-path="heading.e_range.0"]');
+  await eRange.fill("45");
+  await expect(page.locator('[data-error-for="heading.e_range"]')).toContainText("lower bound i must be less than upper bound j");
+  await expect(page.getByTestId("rules-apply")).toBeDisabled();
+  await eRange.fill("-30");
+  await expect(page.locator('[data-error-for="heading.e_range"]')).toHaveText("");
+
+  await page.getByTestId("rules-apply").click();
+  const marker = page.locator('.tl-marker[data-kind="parameters"]');
+  await expect(marker).toHaveCount(1);
+  await page.getByTestId("events-button").click();
+  await expect(page.getByTestId("event-log").locator('li[data-kind="parameters"]')).toContainText("autopilot changed");
+
+  // the server now flies with the edited table
+  const res = await request.get(`/api/sessions/${created.session.id}/parameters`, { headers: { Authorization: `Bearer ${created.owner_token}` } });
+  const params = (await res.json()) as Parameters;
+  expect(params.autopilot?.heading?.rules?.dkp?.[3][2]).toBe("PS");
+  expect(params.autopilot?.pitch?.rules?.dkp?.[3][2]).toBe("PM");
+});

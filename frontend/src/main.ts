@@ -1,0 +1,55 @@
+// Path routing: the server answers every non-/api path with index.html, so the page reads
+// the path itself.
+//   /                       sessions
+//   /session/{id}           session view (owner if this browser created it)
+//   /s/{share_token}?t=s    read-only session view at t
+//   /editor[?session={id}]  fuzzy rule editor
+
+import "./style.css";
+import { api, ApiError } from "./api";
+import { h } from "./dom";
+import { getTokens } from "./tokens";
+import { sessionsPage } from "./pages/sessions";
+import { route } from "./router";
+
+function fail(root: HTMLElement, title: string, detail: string): void {
+  root.append(h("div", { class: "app error-page" }, h("header", { class: "topbar" }, h("a", { href: "/", class: "brand" }, "uuvtwin")), h("main", {}, h("h1", {}, title), h("p", {}, detail), h("a", { href: "/", class: "btn" }, "All sessions"))));
+}
+
+async function start(): Promise<void> {
+  const root = document.getElementById("app") as HTMLElement;
+  const r = route(location.pathname, location.search);
+  try {
+    switch (r.page) {
+      case "sessions":
+        document.title = "uuvtwin · sessions";
+        await sessionsPage(root);
+        break;
+      case "session": {
+        document.title = "uuvtwin · session";
+        const tokens = getTokens(r.id);
+        // the session view brings three.js and uPlot: loaded only where it is shown
+        const { sessionPage } = await import("./pages/session");
+        await sessionPage(root, { sessionId: r.id, token: tokens?.owner ?? null, readOnly: false });
+        break;
+      }
+      case "share": {
+        document.title = "uuvtwin · shared session";
+        const [shared, { sessionPage }] = await Promise.all([api.share(r.token), import("./pages/session")]);
+        await sessionPage(root, { sessionId: shared.session.id, token: r.token, readOnly: true, t: r.t });
+        break;
+      }
+      case "editor":
+        document.title = "uuvtwin · rule editor";
+        const { editorPage } = await import("./pages/editor");
+        await editorPage(root, r.session);
+        break;
+      default:
+        fail(root, "Not found", `Nothing lives at ${r.path}.`);
+    }
+  } catch (e) {
+    fail(root, "Cannot open this page", e instanceof ApiError ? e.detail : String(e));
+  }
+}
+
+if (typeof document !== "undefined" && document.getElementById("app")) void start();

@@ -1,0 +1,339 @@
+// The session view, one screen: 3D scene with the CCD camera inset, monitoring dials, plots,
+// the timeline, the connection banner, share and rule editor. Opened as the owner (token
+// from this browser), as a viewer of a public session, or read-only through a share link.
+
+import type { Event, Frame, Hello, SessionInfo } from "../protocol";
+import { api, ApiError } from "../api";
+import { Stream, type CameraImage, type ConnectionState } from "../stream";
+import { FrameBuffer } from "../interp";
+import { SceneView } from "../scene/world";
+import { CAMERA_MODES, type CameraMode } from "../scene/cameras";
+import { AttitudeDial } from "../dials/attitude";
+import { CompassDial } from "../dials/compass";
+import { depthGauge, speedGauge } from "../dials/gauge";
+import { NavigationPanel } from "../dials/navigation";
+import { PositionPanel } from "../dials/position";
+import type { Dial } from "../dials/dial";
+import { Plots, type PlotGroup } from "../plots";
+import { Timeline } from "../timeline";
+import { CameraView } from "../ccd";
+import { RuleEditor } from "../editor";
+import { formatClock, formatNumber, stateHint } from "../format";
+import { getTokens, sharePath } from "../tokens";
+import { h, setText, toast, copyText } from "../dom";
+
+export interface SessionPageOptions {
+  sessionId: string;
+  /** owner or share token; null for a public session */
+  token: string | null;
+  /** true when opened through a share link: never show controls */
+  readOnly: boolean;
+  /** s, where a share link opens */
+  t?: number | null;
+}
+
+/** What the e2e tests and the bench read from the page. */
+export interface DebugState {
+  hello: Hello | null;
+  lastFrame: Frame | null;
+  /** t of the frame the dials show */
+  dialT: number | null;
+  /** render time and the drawn vehicle pose */
+  scene: { t: number; truth: Frame["truth"]; estimate: Frame["estimate"] } | null;
+  fps: number;
+  connection: ConnectionState;
+  cameraT: number | null;
+}
+
+declare global {
+  interface Window {
+    __uuvtwin?: DebugState;
+  }
+}
+
+/** A frame older than this (wall s) while the session runs means the stream stalled. */
+const FRAME_STALE_AFTER = 2;
+
+export async function sessionPage(root: HTMLElement, opts: SessionPageOptions): Promise<void> {
+  const debug: DebugState = { hello: null, lastFrame: null, dialT: null, scene: null, fps: 0, connection: "connecting", cameraT: null };
+  window.__uuvtwin = debug;
+  const tokens = getTokens(opts.sessionId);
+  const ownerToken = !opts.readOnly && tokens && opts.token === tokens.owner ? tokens.owner : null;
+  const shareToken = opts.readOnly ? opts.token : (tokens?.share ?? null);
+
+  // --- skeleton ------------------------------------------------------------------------
+  const title = h("span", { class: "session-title", "data-testid": "session-title" }, "connecting…");
+  const badges = h("span", { class: "badges" });
+  const connection = h("span", { class: "connection", "data-testid": "connection" }, "connecting");
+  const shareBtn = h("button", { class: "btn", "data-testid": "share", title: "copy a read-only link at the current time" }, "Share");
+  const rulesBtn = h("button", { class: "btn", "data-testid": "open-editor", title: "fuzzy rule editor" }, "Rules");
+  const banner = h("div", { class: "banner", "data-testid": "banner", hidden: true });
+  const header = h(
+    "header",
+    { class: "topbar" },
+    h("a", { href: "/", class: "brand", title: "all sessions" }, "uuvtwin"),
+    title,
+    badges,
+    h("span", { class: "spacer" }),
+    connection,
+    rulesBtn,
+    shareBtn,
+  );
+  const sceneBox = h("div", { class: "scene", "data-testid": "scene" });
+  const sceneOverlay = h("div", { class: "scene-overlay" });
+  const cameraButtons = h("div", { class: "segmented", role: "group", "aria-label": "camera" });
+  const sceneReadout = h("div", { class: "scene-readout mono", "data-testid": "scene-readout" });
+  sceneOverlay.append(cameraButtons, sceneReadout);
+  const instruments = h("aside", { class: "instruments", "data-testid": "instruments" });
+  const plotTabs = h("div", { class: "segmented plot-tabs", role: "tablist" });
+  const plotsBox = h("section", { class: "plots-box" }, plotTabs);
+  const timelineBox = h("div", { class: "timeline-box" });
+  const drawer = h("aside", { class: "drawer", hidden: true, "data-testid": "editor-drawer" });
+  const main = h("main", { class: "session-grid" }, instruments, h("div", { class: "center" }, h("div", { class: "scene-wrap" }, sceneBox, sceneOverlay), plotsBox));
+  root.append(h("div", { class: "app session-page" }, header, banner, main, timelineBox, drawer));
+
+  shareBtn.hidden = !shareToken;
+  rulesBtn.hidden = true;
+
+  // --- state -----------------------------------------------------------------------------
+  let buffer = new FrameBuffer();
+  let hello: Hello | null = null;
+  let info: SessionInfo | null = null;
+  let scene: SceneView | null = null;
+  let plots: Plots | null = null;
+  let timeline: Timeline | null = null;
+  let dials: Dial[] = [];
+  let lastFrameWall = 0;
+  let lastFrame: Frame | null = null;
+  let frameStale = false;
+  let camera: CameraView | null = null;
+  let events: Event[] = [];
+  let editor: RuleEditor | null = null;
+
+  const canControl = () => !!ownerToken && hello?.access === "owner";
+
+  const setInfo = (s: SessionInfo) => {
+    info = s;
+    setText(title, s.name);
+    badges.replaceChildren(
+      h("span", { class: `badge src-${s.source}` }, s.source),
+      h("span", { class: `badge state-${s.state}`, title: stateHint(s.state), "data-testid": "session-state" }, s.state),
+      h("span", { class: "badge" }, `${formatNumber(s.speed, "×", s.speed < 1 ? 2 : 0).replace(" ×", "×")}`),
+      s.outcome ? h("span", { class: `badge outcome-${s.outcome}`, "data-testid": "outcome" }, s.outcome) : "",
+      opts.readOnly || hello?.access === "viewer" ? h("span", { class: "badge readonly", "data-testid": "read-only" }, "read-only") : "",
+    );
+    buffer.rate = s.state === "running" ? s.speed : 0;
+    timeline?.setSession(s);
+  };
+
+  const control: ConstructorParameters<typeof Timeline>[0]["control"] = async (req) => {
+    if (!ownerToken) return;
+    try {
+      setInfo(await api.control(opts.sessionId, req, ownerToken));
+    } catch (e) {
+      toast(e instanceof ApiError ? `${req.action}: ${e.detail}` : String(e), "error");
+    }
+  };
+
+  // --- the stream ---------------------------------------------------------------------
+  const onHello = (msg: Hello) => {
+    const first = hello === null;
+    hello = msg;
+    debug.hello = msg;
+    events = [...msg.events];
+    if (first) {
+      buffer = new FrameBuffer(msg.frame_rate);
+      build(msg);
+    }
+    else {
+      // a reconnect: the scene stays; history restarts from what the server says now
+      buffer.clear();
+    }
+    setInfo(msg.session);
+    timeline?.setEvents(events);
+    plots?.setEvents(events);
+    rulesBtn.hidden = !(canControl() && msg.session.source === "simulated");
+  };
+
+  const onFrame = (f: Frame) => {
+    if (lastFrame && f.t < lastFrame.t - 1e-9) {
+      // seek or restart back in time: trails restart from here
+      scene?.clearTrails();
+    }
+    buffer.push(f);
+    plots?.push(f);
+    lastFrame = f;
+    debug.lastFrame = f;
+    lastFrameWall = performance.now();
+    frameStale = false;
+    for (const d of dials) d.update(f, false);
+    debug.dialT = f.t;
+    instruments.dataset.t = String(f.t);
+  };
+
+  const onEvent = (ev: Event) => {
+    events.push(ev);
+    timeline?.addEvent(ev);
+    plots?.setEvents(events);
+    if (ev.kind !== "control") toast(`${formatClock(ev.t)} ${ev.message}`);
+  };
+
+  // after the hello the server sends the newest frame, so a paused session shows where it
+  // stands; a share link's ?t= opens a recording at that time
+  const startT = opts.t ?? null;
+  const stream = new Stream(
+    { sessionId: opts.sessionId, token: opts.token, t: startT, camera: true },
+    {
+      message(msg) {
+        switch (msg.type) {
+          case "hello":
+            onHello(msg);
+            break;
+          case "frame":
+            onFrame(msg);
+            break;
+          case "event":
+            onEvent(msg);
+            break;
+          case "state":
+            setInfo(msg.session);
+            break;
+          case "error":
+            console.warn("uuvtwin: server says", msg.error, msg.detail);
+            break;
+          default:
+            break;
+        }
+      },
+      camera(image: CameraImage) {
+        camera?.show(image);
+      },
+      state(state, detail) {
+        debug.connection = state;
+        connection.dataset.state = state;
+        setText(connection, state === "open" ? "live" : state);
+        const down = state === "reconnecting" || (state === "closed" && detail !== "closed");
+        banner.hidden = !down;
+        if (down) setText(banner, state === "closed" ? `Disconnected: ${detail}.` : `Connection lost — reconnecting (${detail}). Values shown are the last received.`);
+        if (down) {
+          frameStale = true;
+          if (lastFrame) for (const d of dials) d.update(lastFrame, true);
+        }
+      },
+    },
+  );
+  stream.open();
+
+  // --- building the view once hello is known -----------------------------------------------
+  function build(msg: Hello): void {
+    scene = new SceneView(sceneBox, msg);
+    for (const mode of CAMERA_MODES) {
+      const b = h("button", { "data-mode": mode, "data-testid": `camera-${mode}`, class: mode === "chase" ? "active" : "" }, mode);
+      b.addEventListener("click", () => {
+        scene?.setCameraMode(mode as CameraMode);
+        cameraButtons.querySelectorAll("button").forEach((x) => x.classList.toggle("active", x === b));
+      });
+      cameraButtons.append(b);
+    }
+    camera = new CameraView((on) => stream.setCamera(on));
+    sceneBox.parentElement?.append(camera.el);
+
+    const maxDepth = msg.seabed ? Math.max(...msg.seabed.depth.map((r) => Math.max(...r))) : 60;
+    const nav = new NavigationPanel();
+    dials = [new AttitudeDial(), new CompassDial(), depthGauge(maxDepth), speedGauge(), new PositionPanel(), nav];
+    cameraButtons.after(nav.strip.el);
+    instruments.append(h("div", { class: "dial-grid" }, ...dials.slice(0, 4).map((d) => d.el)), ...dials.slice(4).map((d) => d.el));
+
+    plots = new Plots(msg);
+    const groups: Array<[PlotGroup, string]> = [
+      ["tracking", "Desired vs actual"],
+      ["trajectory", "Trajectory & navigation"],
+    ];
+    for (const [g, label] of groups) {
+      const b = h("button", { role: "tab", class: g === "tracking" ? "active" : "", "data-testid": `plots-${g}` }, label);
+      b.addEventListener("click", () => {
+        plots?.show(g);
+        plotTabs.querySelectorAll("button").forEach((x) => x.classList.toggle("active", x === b));
+      });
+      plotTabs.append(b);
+    }
+    plotsBox.append(plots.el);
+
+    timeline = new Timeline({ canControl: canControl(), replay: msg.session.source === "replay", control });
+    timelineBox.append(timeline.el);
+    requestAnimationFrame(loop);
+  }
+
+  // --- share and editor ---------------------------------------------------------------------
+  shareBtn.addEventListener("click", async () => {
+    if (!shareToken) return;
+    const t = buffer.time ?? lastFrame?.t ?? null;
+    const url = new URL(sharePath(shareToken, t), location.origin).toString();
+    shareBtn.dataset.link = url;
+    await copyText(url);
+    toast(`Read-only link copied: ${url}`);
+  });
+
+  rulesBtn.addEventListener("click", async () => {
+    if (!drawer.hidden) {
+      drawer.hidden = true;
+      return;
+    }
+    drawer.hidden = false;
+    if (!editor && ownerToken) {
+      let initial = null;
+      try {
+        initial = (await api.parameters(opts.sessionId, ownerToken)).autopilot;
+      } catch {
+        initial = (hello?.scenario as { autopilot?: unknown } | undefined)?.autopilot ?? null;
+      }
+      editor = new RuleEditor({
+        defaults: async () => (await api.scenario("docking")).autopilot ?? {},
+        initial: initial as never,
+        apply: async (settings) => {
+          const applied = await api.patchParameters(opts.sessionId, { autopilot: settings }, ownerToken);
+          return `Rules applied from t = ${formatClock(applied.t)} (${applied.event.message})`;
+        },
+      });
+      const close = h("button", { class: "btn drawer-close", "aria-label": "close the editor" }, "Close");
+      close.addEventListener("click", () => (drawer.hidden = true));
+      drawer.append(h("div", { class: "drawer-head" }, h("h2", {}, "Fuzzy rule editor"), close), editor.el);
+    }
+  });
+
+  // --- the render loop ----------------------------------------------------------------------
+  let lastWall = performance.now();
+  let lastFlush = 0;
+  let fpsFrames = 0;
+  let fpsStart = lastWall;
+  function loop(now: number): void {
+    const dt = Math.min(0.25, Math.max(0, (now - lastWall) / 1000));
+    lastWall = now;
+    const state = buffer.advance(dt);
+    scene?.render(state, dt);
+    if (state) {
+      debug.scene = { t: state.t, truth: state.truth, estimate: state.estimate };
+      sceneBox.dataset.t = state.t.toFixed(3);
+      timeline?.setTime(state.t);
+      const v = state.truth ?? state.estimate;
+      if (v) setText(sceneReadout, `t ${formatClock(state.t)} · N ${v.position[0].toFixed(1)} m · E ${v.position[1].toFixed(1)} m · D ${v.position[2].toFixed(1)} m`);
+    }
+    if (now - lastFlush > 250) {
+      lastFlush = now;
+      plots?.flush();
+      const stalled = info?.state === "running" && lastFrame !== null && (now - lastFrameWall) / 1000 > FRAME_STALE_AFTER;
+      if (stalled !== frameStale && lastFrame) {
+        frameStale = stalled;
+        for (const d of dials) d.update(lastFrame, stalled);
+      }
+    }
+    fpsFrames++;
+    if (now - fpsStart > 1000) {
+      debug.fps = (fpsFrames * 1000) / (now - fpsStart);
+      fpsFrames = 0;
+      fpsStart = now;
+    }
+    debug.cameraT = camera?.lastT ?? null;
+    requestAnimationFrame(loop);
+  }
+}
