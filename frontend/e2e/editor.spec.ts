@@ -37,4 +37,25 @@ test("a rule change applied from the editor appears as an event", async ({ page,
   const params = (await res.json()) as Parameters;
   expect(params.autopilot?.heading?.rules?.dkp?.[3][2]).toBe("PS");
   expect(params.autopilot?.pitch?.rules?.dkp?.[3][2]).toBe("PM");
+
+  // save in this browser, reset to the paper's table, load the saved set back
+  page.once("dialog", (d) => void d.accept("e2e set"));
+  await page.getByTestId("rules-save-local").click();
+  await page.getByTestId("rules-reset").click();
+  await expect(page.getByTestId("rule-heading-dkp-3-2")).toHaveValue("PM");
+  await page.getByTestId("rules-slot").selectOption("e2e set");
+  await page.getByTestId("rules-load-local").click();
+  await expect(page.getByTestId("rule-heading-dkp-3-2")).toHaveValue("PS");
+
+  // the saved file loads back; a file that is not one says so and changes nothing
+  const download = page.waitForEvent("download");
+  await page.getByTestId("rules-download").click();
+  const saved = await (await download).path();
+  await page.getByTestId("rules-reset").click();
+  await expect(page.getByTestId("rule-heading-dkp-3-2")).toHaveValue("PM");
+  await page.getByTestId("rules-upload").setInputFiles(saved);
+  await expect(page.getByTestId("rule-heading-dkp-3-2")).toHaveValue("PS");
+  await page.getByTestId("rules-upload").setInputFiles({ name: "notes.json", mimeType: "application/json", buffer: Buffer.from("[1, 2") });
+  await expect(page.locator(".editor-general-error")).toContainText("notes.json is not an autopilot settings file");
+  await expect(page.getByTestId("rule-heading-dkp-3-2")).toHaveValue("PS");
 });
