@@ -10,7 +10,7 @@ from uuvtwin.core.control.autopilot import new_autopilot_state
 from uuvtwin.core.scenarios.loop import steer
 from uuvtwin.core.scenarios.mission import G_T0, GUIDANCE_STATE_SIZE
 from uuvtwin.core.scenarios.presets import preset
-from uuvtwin.core.scenarios.run import prepare, simulate
+from uuvtwin.core.scenarios.run import advance, capture_step, prepare, simulate, take_off
 
 SEEDS = range(1, 21)
 
@@ -55,6 +55,39 @@ def test_estimate_errors_per_mode_shrink_as_the_sensors_close_in(runs):
         errors = runs[seed].summary["max_position_error_m"]
         assert errors["I"] < 10.0  # INS + DVL over the first ~290 s
         assert errors["III"] < 0.5 and errors["IV"] < 0.5
+
+
+def test_camera_messages_carry_the_newest_25_hz_capture(runs):
+    """The camera captures at 25 Hz; each 10 Hz message carries the newest capture, so its
+    time is on the 25 Hz grid and 0 or 20 ms before the message (paper Sec. 3.4.3)."""
+    camera = preset("docking").sensors.camera
+    assert (camera.capture_rate, camera.message_rate) == (25.0, 10.0)
+    assert [capture_step(k, 0.02, 25.0) for k in (0, 5, 10, 15, 20, 25)] == [0, 4, 10, 14, 20, 24]
+    assert capture_step(7, 0.01, 30.0) == 7  # 0.07 s: the capture at 0.0667 s, nearest step
+    for seed in (1, 2, 3):
+        t = runs[seed].trace.sensors["camera"][:, 0]
+        assert len(t) > 250  # from 50 m at 1.5 m/s: 33 s of messages
+        assert np.allclose(t * 25.0, np.rint(t * 25.0), atol=1e-6)
+        gaps = np.round(np.diff(t), 6)
+        assert set(gaps[gaps < 0.5]) == {0.08, 0.12}
+        assert np.mean(gaps[gaps < 0.5]) == pytest.approx(0.1, abs=1e-3)
+
+
+def test_a_flight_in_single_steps_is_the_flight_in_one_go():
+    """A live session advances the flight a step or two at a time; the camera messages due
+    at the first step of a call are fused all the same, so the run is the same run."""
+    scenario = preset("docking")
+    prep = prepare(scenario, 1)
+    whole, steps = take_off(scenario, prep, 1), take_off(scenario, prep, 1)
+    k_begin, k_end = round(905.0 / scenario.dt), round(935.0 / scenario.dt)
+    advance(whole, k_end)
+    advance(steps, k_begin)
+    while steps.k < k_end:
+        advance(steps, steps.k + 1)
+    assert whole.navigation is not None and steps.navigation is not None
+    assert 3.0 in whole.out_mode[k_begin:k_end]  # the camera in use from mode III on
+    assert len(steps.navigation.camera_messages) == len(whole.navigation.camera_messages) > 100
+    assert np.array_equal(steps.out_x[:k_end], whole.out_x[:k_end])
 
 
 def test_control_uses_only_the_estimate():

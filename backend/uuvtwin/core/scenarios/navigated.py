@@ -144,6 +144,7 @@ def fly_navigated(
     wave_steps: int,
     k_begin: int,
     k_end: int,
+    camera_done: int,
     out_x: np.ndarray,
     out_u: np.ndarray,
     out_ref: np.ndarray,
@@ -152,7 +153,9 @@ def fly_navigated(
 ) -> int:
     """Steps k_begin..k_end-1 like :func:`loop.fly`, on the estimate. Returns the next k;
     less than k_end when the vehicle crossed the entry plane, and -(k + 1) when a camera
-    message is due at step k (the caller fuses it and calls again from k)."""
+    message is due at step k (the caller fuses it and calls again from k, with
+    ``camera_done`` = k: the step whose message is fused, which a call that merely starts
+    at a message's step has not)."""
     u_cmd = np.zeros(3)
     work = np.zeros((5, STATE_SIZE))
     x0 = np.empty(STATE_SIZE)
@@ -162,7 +165,7 @@ def fly_navigated(
     for k in range(k_begin, k_end):
         t = k * dt
         mode = int(mem.status[S_MODE])
-        if mode >= 3 and k % suite.every_camera == 0 and k != k_begin:
+        if mode >= 3 and k % suite.every_camera == 0 and k != camera_done:
             return -(k + 1)
         v_est = estimate(nav, mem, eta_est)
         s_target = steer(ap, path, law, g, pid, k, dt, eta_est, v_est, u_cmd)

@@ -199,6 +199,8 @@ class Navigation:
     camera_messages: list[np.ndarray]
     images: list[tuple[np.ndarray, np.ndarray]] | None = None
     """When a list: each camera message's (image, message), for a recorder to drain."""
+    camera_done: int = -1
+    """The step of the last camera message fused."""
 
 
 def _every(rate: float, dt: float) -> int:
@@ -288,10 +290,22 @@ def navigation_for(scenario: Scenario, prep: Prepared, seed: int) -> Navigation:
     )
 
 
-def camera_view(flight: "Flight", nav: Navigation, rng: np.random.Generator) -> np.ndarray:
-    """The camera's image at step flight.k, rendered from the true pose. A watcher's view
-    passes its own generator, so watching never changes the run."""
-    k, x, p = flight.k, flight.x, flight.prep
+def capture_step(k: int, dt: float, capture_rate: float) -> int:
+    """The step of the camera's newest capture at or before step k. The camera captures at
+    its own rate (25 Hz) and a 10 Hz message carries the newest image, up to a capture period
+    old; the steps nearest the capture instants stand for them."""
+    captures = math.floor(k * dt * capture_rate + 1e-9)
+    return min(k, round(captures / capture_rate / dt))
+
+
+def camera_view(
+    flight: "Flight", nav: Navigation, rng: np.random.Generator, k: int | None = None
+) -> np.ndarray:
+    """The camera's image at step k (default flight.k; an earlier step's pose is read from the
+    trace), rendered from the true pose. A watcher's view passes its own generator, so
+    watching never changes the run."""
+    k = flight.k if k is None else k
+    x, p = (flight.x if k == flight.k else flight.out_x[k]), flight.prep
     pose = dock_pose(nav.suite.dock, k * flight.dt, p.currents[k])
     light = np.array(light_position(nav.suite.dock, *pose))
     axis = np.array([-math.cos(pose[3]), -math.sin(pose[3]), 0.0])
@@ -303,10 +317,12 @@ def camera_view(flight: "Flight", nav: Navigation, rng: np.random.Generator) -> 
 
 
 def camera_message(flight: "Flight", nav: Navigation) -> None:
-    """Render the camera's frame at step flight.k, run the image navigation and fuse its
-    bearings (OpenCV: outside the compiled loop)."""
-    image = camera_view(flight, nav, nav.camera_rng)
-    msg = image_navigation(image, nav.camera, flight.k * flight.dt)
+    """The 10 Hz message at step flight.k: the newest capture rendered, the image navigation
+    run on it and its bearings fused (OpenCV: outside the compiled loop)."""
+    nav.camera_done = flight.k
+    k = capture_step(flight.k, flight.dt, nav.camera.capture_rate)
+    image = camera_view(flight, nav, nav.camera_rng, k)
+    msg = image_navigation(image, nav.camera, k * flight.dt)
     nav.camera_messages.append(msg)
     if nav.images is not None:
         nav.images.append((image, msg))
@@ -414,6 +430,7 @@ def advance(flight: Flight, k_end: int) -> bool:
                 flight.wave_steps,
                 flight.k,
                 k_end,
+                nav.camera_done,
                 flight.out_x,
                 flight.out_u,
                 flight.out_ref,
