@@ -17,19 +17,22 @@ test("a docking at 100×: mode III and docked on screen", async ({ page, request
     speed: 100,
     overrides: { "environment.current.speed_max": 0.1 },
   });
-  const client = new StreamClient(docked.session.id, docked.owner_token, 5);
+  // 2 frames a simulated second: 200 a wall second at 100×, few enough that this client
+  // keeps up with the server on a busy machine (a client that falls behind sees the past)
+  const client = new StreamClient(docked.session.id, docked.owner_token, 2);
   await client.opened;
   await openAsOwner(page, docked);
-  // at 100× mode III lasts a second or two: slow down to 2× just before it, for the picture
+  // at 100× mode III (50 to 30 m) lasts a fifth of a second: slow down to 2× at 100 m, for
+  // the picture
   const lastFrame = () => [...client.frames.values()].pop();
-  await client.waitFor(() => (lastFrame()?.distance_to_dock ?? Infinity) < 65, 180_000, "65 m from the dock");
+  await client.waitFor(() => (lastFrame()?.distance_to_dock ?? Infinity) < 100, 180_000, "100 m from the dock");
   const slow = await control(request, docked.session.id, docked.owner_token, { action: "speed", speed: 2 });
   expect(slow.status(), await slow.text()).toBe(200);
   await page.waitForFunction(() => (window.__uuvtwin?.lastFrame?.mode ?? 0) >= 3, null, { timeout: 60_000, polling: 200 });
   // let the scene, camera view and plots catch up with the stream
   await page.waitForFunction(() => window.__uuvtwin?.cameraT != null && (window.__uuvtwin?.scene?.t ?? 0) > 0, null, { timeout: 30_000, polling: 200 });
   await page.waitForTimeout(1500);
-  expect(await page.evaluate(() => window.__uuvtwin!.lastFrame!.mode)).toBeGreaterThanOrEqual(3);
+  expect(await page.evaluate(() => window.__uuvtwin!.lastFrame!.mode)).toBe(3);
   await page.screenshot({ path: `${SCREENSHOTS}02-mode-iii.png` });
   const fast = await control(request, docked.session.id, docked.owner_token, { action: "speed", speed: 100 });
   expect(fast.status(), await fast.text()).toBe(200);

@@ -157,7 +157,7 @@ class Session:
             with contextlib.suppress(asyncio.CancelledError):
                 await self._task
         async with self._lock:
-            await asyncio.to_thread(self._close_recorder)
+            await self._close_recorder()
         for w in list(self.watchers):
             w.close()
 
@@ -191,10 +191,13 @@ class Session:
         start = getattr(self.source, "start_ns", None)
         return int(start) if start is not None else time.time_ns()
 
-    def _close_recorder(self) -> None:
-        if self._recorder is not None:
-            self._recorder.close()
-            self._recorder = None
+    async def _close_recorder(self) -> None:
+        # Let go on the loop, where events are published, then close in a thread (closing
+        # syncs the file to disk): an event published meanwhile finds no recorder rather
+        # than a closed one.
+        recorder, self._recorder = self._recorder, None
+        if recorder is not None:
+            await asyncio.to_thread(recorder.close)
 
     @property
     def state(self) -> str:
@@ -296,7 +299,7 @@ class Session:
         self._offer_images(images)
         if self.source.finished:
             async with self._lock:
-                await asyncio.to_thread(self._close_recorder)
+                await self._close_recorder()
             self._publish_state()
 
     def _work(
@@ -447,7 +450,7 @@ class Session:
 
     async def _restart(self) -> None:
         async with self._lock:
-            await asyncio.to_thread(self._close_recorder)
+            await self._close_recorder()
             await asyncio.to_thread(self.source.begin)
             self.failed = None
             self.events = []
