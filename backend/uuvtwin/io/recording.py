@@ -115,7 +115,25 @@ def _json(obj: object) -> bytes:
     return pydantic_core.to_json(obj, inf_nan_mode="null")
 
 
-class Recorder:
+class _File:
+    """A file kept open for the object's life: ``with`` closes it."""
+
+    def close(self) -> None:
+        raise NotImplementedError
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+
+class Recorder(_File):
     """Writes one recording. Thread-safe: :meth:`flush` may come from a timer thread."""
 
     def __init__(self, path: Path, start_ns: int, *, flush_interval: float = 0.5) -> None:
@@ -201,17 +219,6 @@ class Recorder:
             self._file.flush()
             os.fsync(self._file.fileno())
             self._file.close()
-
-    def __enter__(self) -> Self:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
 
     def _add(self, log_time: int, messages: list[tuple[str, bytes]]) -> None:
         with self._lock:
@@ -332,7 +339,7 @@ def recover(path: Path) -> RecoveryReport:
 _M = TypeVar("_M", bound=BaseModel)
 
 
-class Recording:
+class Recording(_File):
     """One complete recording, read by time through its index. Times ``t`` are seconds
     since the session started (``hello.start_ns``), as in frames."""
 
@@ -426,17 +433,6 @@ class Recording:
 
     def close(self) -> None:
         self._file.close()
-
-    def __enter__(self) -> Self:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
 
     def _ns(self, t: float) -> int:
         return self.start_ns + round(t * 1e9)
