@@ -190,6 +190,7 @@ def test_header_channels_and_schemas(recording_path: Path) -> None:
         "/vehicle/estimate": "foxglove.PoseInFrame",
         "/vehicle/fix": "foxglove.LocationFix",
         "/tf": "foxglove.FrameTransform",
+        "/tf_static": "foxglove.FrameTransform",
         "/camera/image": "foxglove.CompressedImage",
         "/log": "foxglove.Log",
     }
@@ -211,6 +212,7 @@ def test_message_counts_and_times(recording_path: Path) -> None:
         "/vehicle/estimate": N_FRAMES,
         "/vehicle/fix": N_FRAMES,
         "/tf": 2 * N_FRAMES,
+        "/tf_static": 1,
         "/uuvtwin/event": len(EVENTS),
         "/log": len(EVENTS),
         "/uuvtwin/camera": len(CAMERA_TIMES),
@@ -293,6 +295,15 @@ def test_foxglove_fix_transforms_image_and_log(recording_path: Path) -> None:
     assert frame.truth is not None and frame.dock is not None
     assert by_child["vehicle"]["translation"] == dict(zip("xyz", frame.truth.position, strict=True))
     assert by_child["dock"]["translation"] == dict(zip("xyz", frame.dock.position, strict=True))
+
+    # the world z up for Foxglove's 3D panel: north is ENU's y, east its x, down its −z
+    (static,) = by_topic(recording_path, "/tf_static")
+    assert (static["parent_frame_id"], static["child_frame_id"]) == ("enu", "ned")
+    q = static["rotation"]
+    turn = Rotation.from_quat([q["x"], q["y"], q["z"], q["w"]])
+    assert np.allclose(turn.apply(np.eye(3)), [[0, 1, 0], [1, 0, 0], [0, 0, -1]], atol=1e-12)
+    n, e, d = frame.truth.position
+    assert turn.apply([n, e, d]) == pytest.approx([e, n, -d], abs=1e-9)
 
     images = by_topic(recording_path, "/camera/image")
     assert [i["format"] for i in images] == ["jpeg", "jpeg"]

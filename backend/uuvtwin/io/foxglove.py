@@ -5,7 +5,8 @@ without any extension. The JSON Schemas below are transcriptions of the publishe
 (github.com/foxglove/schemas, ``schemas/jsonschema``): same titles, field names and types.
 Foxglove's JSON encoding carries bytes as base64 strings and times as ``{sec, nsec}``.
 
-Frames: ``ned`` is the world (the scenario's NED origin), ``vehicle`` the body (FRD),
+Frames: ``ned`` is the world (the scenario's NED origin), ``enu`` the same world z up,
+``vehicle`` the body (FRD),
 ``dock`` the dock's entry, ``camera`` the camera's image. A quaternion turns body into
 world coordinates, like the Euler ZYX angles (roll, pitch, heading) it comes from.
 """
@@ -17,6 +18,9 @@ from typing import Any
 from uuvtwin.io.protocol import Event, Frame, Pose
 
 WORLD = "ned"
+ENU = "enu"
+"""The world z up (east, north, up): Foxglove's 3D panel draws +z up, so a NED world shows
+upside down unless the panel's display frame is this one."""
 VEHICLE = "vehicle"
 DOCK = "dock"
 CAMERA = "camera"
@@ -195,6 +199,19 @@ def quaternion(roll: float, pitch: float, heading: float) -> JsonObject:
 def _translation(pose: Pose) -> JsonObject:
     x, y, z = pose.position
     return {"x": x, "y": y, "z": z}
+
+
+def enu_to_ned(log_time: int) -> JsonObject:
+    """The fixed transform from ``enu`` to ``ned``: NED's axes N, E, D are ENU's y, x, −z, a
+    half turn about (x + y)/√2."""
+    half = math.sqrt(0.5)
+    return {
+        "timestamp": timestamp(log_time),
+        "parent_frame_id": ENU,
+        "child_frame_id": WORLD,
+        "translation": {"x": 0.0, "y": 0.0, "z": 0.0},
+        "rotation": {"x": half, "y": half, "z": 0.0, "w": 0.0},
+    }
 
 
 def pose_in_frame(pose: Pose, log_time: int) -> JsonObject:

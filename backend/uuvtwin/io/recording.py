@@ -59,6 +59,9 @@ _POSE = "/vehicle/pose"
 _ESTIMATE = "/vehicle/estimate"
 _FIX = "/vehicle/fix"
 _TF = "/tf"
+_TF_STATIC = "/tf_static"
+"""Transforms that never change, on their own topic so that a player seeking anywhere finds
+the last one (on /tf the vehicle's would hide it)."""
 _IMAGE = "/camera/image"
 _LOG = "/log"
 
@@ -71,6 +74,7 @@ _TOPICS: dict[str, str] = {
     _ESTIMATE: "foxglove.PoseInFrame",
     _FIX: "foxglove.LocationFix",
     _TF: "foxglove.FrameTransform",
+    _TF_STATIC: "foxglove.FrameTransform",
     _IMAGE: "foxglove.CompressedImage",
     _LOG: "foxglove.Log",
 }
@@ -165,7 +169,13 @@ class Recorder(_File):
             raise ValueError(
                 f"hello.start_ns {hello.start_ns} is not the recording's {self.start_ns}"
             )
-        self._add(self.start_ns, [(_HELLO, hello.model_dump_json().encode())])
+        self._add(
+            self.start_ns,
+            [
+                (_HELLO, hello.model_dump_json().encode()),
+                (_TF_STATIC, _json(foxglove.enu_to_ned(self.start_ns))),
+            ],
+        )
 
     def write_frame(self, frame: Frame) -> None:
         """The frame, plus the vehicle's poses, position and transforms for Foxglove."""
