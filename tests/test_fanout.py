@@ -1,6 +1,7 @@
 """A watcher's outbox: decimation, frames dropped oldest first, events never."""
 
 import asyncio
+import itertools
 
 from uuvtwin.session.fanout import FRAME_QUEUE, Watcher
 
@@ -24,6 +25,19 @@ def test_frames_are_decimated_to_the_watchers_rate() -> None:
     got = drain(w)
     assert len(got) == 40
     assert got[:3] == ["f0", "f3", "f5"]  # 0.00, 0.06 (0.05 falls between steps), 0.10
+
+
+def test_faster_than_real_time_the_rate_is_per_wall_second() -> None:
+    """At 10x, 20 Hz is 20 frames a wall second: one every 0.5 s of simulated time. At 1x
+    and slower, 20 frames a simulated second."""
+    for speed, every in ((10.0, 0.5), (1.0, 0.05), (0.1, 0.05)):
+        w = Watcher(rate=20.0)
+        got = []
+        for k in range(500):  # 10 s at 50 Hz, read as it comes
+            w.offer_frame(k * 0.02, f"{k * 0.02:.2f}", speed)
+            got += [float(f) for f in drain(w)]
+        assert got[0] == 0.0 and len(got) == round(10.0 / every)
+        assert all(abs(b - a - every) < 0.011 for a, b in itertools.pairwise(got))
 
 
 def test_a_slow_watcher_loses_its_oldest_frames_and_no_event() -> None:

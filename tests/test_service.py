@@ -114,7 +114,7 @@ def test_a_client_that_never_reads_delays_no_one(server: Server) -> None:
     _wait_running(server, id, 1.0)
     stalled = [_stalled_client(server.port, f"/api/sessions/{id}/stream?rate=50") for _ in range(3)]
     try:
-        time.sleep(3.0)  # the stalled sockets' buffers fill: 10× at 50 Hz is 500 frames a second
+        time.sleep(5.0)  # the stalled sockets' buffers fill: 250 frames each
 
         async def watch() -> list[float]:
             arrival = []
@@ -132,8 +132,8 @@ def test_a_client_that_never_reads_delays_no_one(server: Server) -> None:
         for s in stalled:
             s.close()
     gaps = [b - a for a, b in itertools.pairwise(arrival)]
-    # 20 Hz of simulated time at 10× is 200 frames a wall second, in ticks of 20 ms
-    assert len(arrival) > 400
+    # faster than real time the rate is per wall second: 20 frames a second for 3 s
+    assert len(arrival) > 50
     assert max(gaps) < 0.25, max(gaps)
 
 

@@ -17,9 +17,9 @@ test("a docking at 100×: mode III and docked on screen", async ({ page, request
     speed: 100,
     overrides: { "environment.current.speed_max": 0.1 },
   });
-  // 2 frames a simulated second: 200 a wall second at 100×, few enough that this client
-  // keeps up with the server on a busy machine (a client that falls behind sees the past)
-  const client = new StreamClient(docked.session.id, docked.owner_token, 2);
+  // faster than real time the rate is per wall second: 50 frames a second, one every 2 s of
+  // simulated time (3 m) at 100×
+  const client = new StreamClient(docked.session.id, docked.owner_token, 50);
   await client.opened;
   await openAsOwner(page, docked);
   // at 100× mode III (50 to 30 m) lasts a fifth of a second: slow down to 2× at 100 m, for

@@ -32,10 +32,13 @@ class Watcher:
     wake: asyncio.Event = field(default_factory=asyncio.Event)
     closed: bool = False
 
-    def offer_frame(self, t: float, text: str) -> None:
+    def offer_frame(self, t: float, text: str, speed: float = 1.0) -> None:
+        """A frame at simulated time t of a session running at ``speed``: taken at ``rate``
+        frames per simulated second, and faster than real time at ``rate`` frames per wall
+        second (at 100× a browser wants 20 frames a second, not 2000)."""
         if t + 1e-9 < self.next_t:
             return
-        self.next_t = max(self.next_t + 1.0 / self.rate, t)
+        self.next_t = max(self.next_t + max(1.0, speed) / self.rate, t)
         if len(self.frames) == self.frames.maxlen:
             self.dropped += 1
         self.frames.append(text)

@@ -290,7 +290,7 @@ class Session:
             self._publish_state()  # starting → running
         for t, text in frames:
             for w in self.watchers:
-                w.offer_frame(t, text)
+                w.offer_frame(t, text, self.clock.speed)
         if force_last and frames:
             for w in self.watchers:
                 w.show_frame(frames[-1][1])
