@@ -22,20 +22,28 @@ test("a docking at 100×: mode III and docked on screen", async ({ page, request
   const client = new StreamClient(docked.session.id, docked.owner_token, 50);
   await client.opened;
   await openAsOwner(page, docked);
-  // at 100× mode III (50 to 30 m) lasts a fifth of a second: slow down to 2× at 100 m, for
-  // the picture
+  // at 100× mode III (50 to 30 m) lasts a fifth of a second, and what this client sees may
+  // be a second (150 m) old on a busy machine: slow down in two stages, so that the pause
+  // below comes in mode III
   const lastFrame = () => [...client.frames.values()].pop();
-  await client.waitFor(() => (lastFrame()?.distance_to_dock ?? Infinity) < 100, 180_000, "100 m from the dock");
-  const slow = await control(request, docked.session.id, docked.owner_token, { action: "speed", speed: 2 });
-  expect(slow.status(), await slow.text()).toBe(200);
-  await page.waitForFunction(() => (window.__uuvtwin?.lastFrame?.mode ?? 0) >= 3, null, { timeout: 60_000, polling: 200 });
-  // let the scene, camera view and plots catch up with the stream
-  await page.waitForFunction(() => window.__uuvtwin?.cameraT != null && (window.__uuvtwin?.scene?.t ?? 0) > 0, null, { timeout: 30_000, polling: 200 });
+  for (const [distance, speed] of [[300, 10], [70, 2]]) {
+    await client.waitFor(() => (lastFrame()?.distance_to_dock ?? Infinity) < distance, 180_000, `${distance} m from the dock`);
+    const slow = await control(request, docked.session.id, docked.owner_token, { action: "speed", speed });
+    expect(slow.status(), await slow.text()).toBe(200);
+  }
+  // in mode III, pause: the picture waits for the page, however busy the machine
+  await client.waitFor(() => (lastFrame()?.mode ?? 0) >= 3, 120_000, "mode III");
+  const pause = await control(request, docked.session.id, docked.owner_token, { action: "pause" });
+  expect(pause.status(), await pause.text()).toBe(200);
+  await expect(page.getByTestId("session-state")).toHaveText("paused");
+  // the scene, camera view and plots catch up with the last frame
+  await page.waitForFunction(() => window.__uuvtwin?.lastFrame?.mode === 3 && window.__uuvtwin?.cameraT != null, null, { timeout: 30_000, polling: 200 });
   await page.waitForTimeout(1500);
-  expect(await page.evaluate(() => window.__uuvtwin!.lastFrame!.mode)).toBe(3);
   await page.screenshot({ path: `${SCREENSHOTS}02-mode-iii.png` });
-  const fast = await control(request, docked.session.id, docked.owner_token, { action: "speed", speed: 100 });
-  expect(fast.status(), await fast.text()).toBe(200);
+  for (const req of [{ action: "speed", speed: 100 }, { action: "resume" }]) {
+    const res = await control(request, docked.session.id, docked.owner_token, req);
+    expect(res.status(), await res.text()).toBe(200);
+  }
   client.close();
 
   await expect(page.getByTestId("outcome")).toHaveText("docked", { timeout: 180_000 });
