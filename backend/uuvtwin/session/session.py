@@ -283,11 +283,11 @@ class Session:
             want_camera = self._camera_watched()
             result = await asyncio.to_thread(self._work, n, want_camera)
         frames, events, images = result
-        first = self._last_frame is None
         if frames:
+            starting = self._last_frame is None
             self._last_frame = frames[-1][1]
-        if first and frames:
-            self._publish_state()  # starting → running
+            if starting:
+                self._publish_state()  # starting → running
         for t, text in frames:
             for w in self.watchers:
                 w.offer_frame(t, text, self.clock.speed)
