@@ -4,8 +4,11 @@ that user's browser would (issue 9): each hole found has its test here, against 
 """
 
 import asyncio
+import base64
+import http.client
 import json
 import os
+import resource
 import shutil
 import socket
 import subprocess
@@ -78,17 +81,21 @@ def test_a_scenario_cannot_read_a_server_file(server: Server) -> None:
     assert rss(server) - before < 50 * MiB  # /dev/zero was never opened
 
 
-def test_a_seabed_is_named_from_the_operators_folder(server: Server) -> None:
+def test_a_seabed_is_named_from_the_operators_folder(server: Server, seabeds: Path) -> None:
     assert server.get("/api/seabeds") == [{"name": "bay.npy", "size": pytest.approx(1088, abs=64)}]
-    status, c = _create(
-        server,
-        public=True,
-        overrides={"environment.seabed.source": "file", "environment.seabed.path": "bay.npy"},
-    )
+    bay = {"environment.seabed.source": "file", "environment.seabed.path": "bay.npy"}
+    status, c = _create(server, public=True, overrides=bay)
     assert status == 201, c
     hello = asyncio.run(_hello(f"{server.ws}/api/sessions/{c['session']['id']}/stream"))
     expected = 40.0 + np.add.outer(np.arange(12.0), np.arange(10.0))
     assert np.array_equal(np.array(hello["seabed"]["depth"]), expected)
+    # the caller knows it by its name (the hello is also what the recording holds): the
+    # operator's folder never leaves the server, nor in an error about the file
+    assert hello["scenario"]["environment"]["seabed"]["path"] == "bay.npy"
+    assert str(seabeds) not in json.dumps(hello)
+    status, answer = _create(server, overrides={**bay, "environment.seabed.format": "raw16"})
+    assert status == 422 and "bay.npy" in answer["detail"], answer
+    assert str(seabeds) not in answer["detail"]
 
 
 # --- 2. private sessions are private, and so is what is made from them ------------------------
@@ -130,6 +137,12 @@ def test_a_deleted_sessions_kept_recording_stays_private(server: Server) -> None
         404,
         422,
     )
+    # the owner's choice is stated in the API
+    op = server.get("/openapi.json")["paths"]["/api/sessions/{id}"]["delete"]
+    choice = next(p for p in op["parameters"] if p["name"] == "recordings")
+    assert choice["schema"]["enum"] == ["delete", "keep"]
+    assert choice["schema"]["default"] == "delete"
+    assert "keep" in choice["description"] and "delete" in choice["description"]
 
 
 # --- 3. a failed create leaves the manager as it was -----------------------------------------
@@ -262,9 +275,72 @@ def test_quotas_answer_429_with_retry_after(tmp_path: Path) -> None:
         assert refused.value.code == 429
         assert 200 <= int(refused.value.headers["Retry-After"]) <= 600
         assert "quota" in json.loads(refused.value.read())["detail"]
+        # a replay is a session created: it takes the same quota
+        status, answer = s.request("POST", "/api/recordings/any.mcap/sessions", {})
+        assert status == 429 and "create" in answer["detail"], answer
         assert s.upload("a.mcap", b"not an mcap")[0] == 422  # the one upload allowed
         status, answer = s.upload("b.mcap", b"not an mcap")
         assert status == 429, answer
+    finally:
+        s.stop()
+
+
+def _chunked_upload(server: Server, data: bytes) -> tuple[int, Any]:
+    """An upload with no Content-Length: its body in chunks, as a streaming client sends."""
+    boundary = "uuvtwin-chunked"
+    disposition = 'Content-Disposition: form-data; name="file"; filename="c.bin"'
+    body = f"--{boundary}\r\n{disposition}\r\n\r\n".encode() + data
+    body += f"\r\n--{boundary}--\r\n".encode()
+    connection = http.client.HTTPConnection("127.0.0.1", server.port, timeout=60)
+    try:
+        connection.request(
+            "POST",
+            "/api/recordings",
+            body=iter([body[i : i + 16384] for i in range(0, len(body), 16384)]),
+            headers={"Content-Type": f"multipart/form-data; boundary={boundary}"},
+        )
+        response = connection.getresponse()
+        return response.status, json.loads(response.read())
+    finally:
+        connection.close()
+
+
+def test_the_byte_quota_counts_what_arrives_not_what_is_declared(tmp_path: Path) -> None:
+    s = Server(tmp_path, "--no-demo", "--quota", "upload_bytes=100000/3600")
+    try:
+        status, answer = _chunked_upload(s, b"x" * 60_000)
+        assert status == 422, answer  # not a recording nor a log: but its bytes counted
+        status, answer = _chunked_upload(s, b"x" * 60_000)
+        assert status == 429 and "upload_bytes" in answer["detail"], answer
+    finally:
+        s.stop()
+
+
+def test_replays_are_capped_and_cost_one_descriptor_each(tmp_path: Path) -> None:
+    s = Server(tmp_path, "--no-demo", "--max-sessions", "40")
+    try:
+        c = s.create(seed=35, public=True, speed=50.0, overrides={"duration": 20.0})
+        id = c["session"]["id"]
+        deadline = time.monotonic() + 120.0
+        while s.get(f"/api/sessions/{id}")["state"] != "finished":
+            assert time.monotonic() < deadline, "the run never finished"
+            time.sleep(0.2)
+        time.sleep(1.0)  # its recording closed
+        process = psutil.Process(s.process.pid)
+        rss0, fds0 = rss(s), process.num_fds()
+        made = 0
+        while True:
+            status, answer = s.request("POST", f"/api/recordings/{id}.mcap/sessions", {})
+            if status != 201:
+                break
+            made += 1
+        assert status == 429 and answer["error"] == "too_many_sessions", answer
+        assert made == 39  # the cap counts every session: the run and its replays
+        time.sleep(2.0)  # their histories read
+        fds, grown = process.num_fds() - fds0, rss(s) - rss0
+        print(f"{made} replays: {fds} descriptors, {grown / MiB:.1f} MiB")
+        assert fds <= made + 4, fds  # a replay keeps its recording open, nothing more
+        assert grown < 3 * MiB * made, grown / MiB  # 1.6 MiB each measured
     finally:
         s.stop()
 
@@ -325,6 +401,69 @@ def test_a_client_that_never_reads_is_cut_off(server: Server) -> None:
     code = asyncio.run(flood())
     assert code == 1008
     assert rss(server) - before < 100 * MiB
+
+
+def _raw_websocket(server: Server, path: str) -> socket.socket:
+    """A WebSocket opened by hand: a client that sends what it likes and reads nothing."""
+    sock = socket.create_connection(("127.0.0.1", server.port))
+    key = base64.b64encode(os.urandom(16)).decode()
+    head = (
+        f"GET {path} HTTP/1.1\r\nHost: 127.0.0.1:{server.port}\r\nUpgrade: websocket\r\n"
+        f"Connection: Upgrade\r\nSec-WebSocket-Key: {key}\r\nSec-WebSocket-Version: 13\r\n"
+    )
+    sock.sendall(f"{head}\r\n".encode())
+    answer = b""
+    while b"\r\n\r\n" not in answer:
+        answer += sock.recv(1)
+    assert answer.startswith(b"HTTP/1.1 101"), answer
+    return sock
+
+
+def test_a_client_that_pings_and_never_reads_is_cut_off(server: Server) -> None:
+    c = _create(server, seed=34, public=True)[1]
+    sock = _raw_websocket(server, f"/api/sessions/{c['session']['id']}/stream")
+    # protocol pings (masked with zeros), 125 bytes each: a pong for every one comes back
+    ping = bytes([0x89, 0x80 | 125]) + b"\0\0\0\0" + b"p" * 125
+    batch = ping * 8192  # ~1 MiB
+    before = peak = rss(server)
+    sent = 0
+    sock.settimeout(30.0)
+    try:
+        while sent < 256 * MiB:
+            sock.sendall(batch)
+            sent += len(batch)
+            peak = max(peak, rss(server))
+    except OSError:
+        pass  # cut off
+    finally:
+        sock.close()
+    print(f"cut off after {sent / MiB:.0f} MiB of pings; RSS +{(peak - before) / MiB:.0f} MiB")
+    assert sent < 64 * MiB, "never cut off"
+    assert peak - before < 64 * MiB
+    assert server.get("/api/health")["status"] in ("ok", "degraded")
+
+
+def test_running_out_of_descriptors_is_survived_quietly(tmp_path: Path) -> None:
+    s = Server(tmp_path, "--no-demo")
+    held: list[socket.socket] = []
+    try:
+        resource.prlimit(s.process.pid, resource.RLIMIT_NOFILE, (256, 256))
+        soft, hard = resource.getrlimit(resource.RLIMIT_NOFILE)
+        resource.setrlimit(resource.RLIMIT_NOFILE, (max(soft, min(hard, 4096)), hard))
+        log = Path(s.log.name)
+        logged = log.stat().st_size
+        # past its 256 descriptors the server cannot accept: the rest wait in the backlog
+        held = [socket.create_connection(("127.0.0.1", s.port)) for _ in range(400)]
+        time.sleep(5.0)
+        # the idle ones are let go after the head timeout, and it serves again
+        assert s.get("/api/health")["status"] in ("ok", "degraded")
+        grown = log.stat().st_size - logged
+        print(f"log grew {grown} bytes")
+        assert grown < 256 * 1024
+    finally:
+        for sock in held:
+            sock.close()
+        s.stop()
 
 
 def test_idle_and_slow_connections_are_closed(server: Server) -> None:

@@ -132,7 +132,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
     import uvicorn
 
     from uuvtwin.api.app import create_app
-    from uuvtwin.api.connections import TimedH11Protocol
+    from uuvtwin.api.connections import BoundedWebSocketProtocol, TimedH11Protocol
     from uuvtwin.campaign.jobs import CampaignSettings, default_workers
     from uuvtwin.logs import configure_logging
     from uuvtwin.session.manager import Settings
@@ -182,6 +182,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
         port=args.port,
         log_config=None,
         http=TimedH11Protocol,
+        ws=BoundedWebSocketProtocol,
         ws_ping_interval=20.0,
         ws_max_size=64 * 1024,  # a client's messages are a few hundred bytes
         limit_concurrency=args.max_connections,

@@ -308,8 +308,8 @@ def create_app(
         ``GET /api/imports/{id}``)."""
         client = client_of(request)
         limiter.take("upload", client)
-        declared = request.headers.get("content-length", "")
-        limiter.take("upload_bytes", client, float(declared) if declared.isdigit() else 0.0)
+        # the bytes received, not a Content-Length: a chunked body declares none
+        limiter.take("upload_bytes", client, float(file.size or 0))
         if not await asyncio.to_thread(is_recording, file.file, form):
             job, owner, share = await asyncio.to_thread(
                 imports.start, file.filename, file.file, form

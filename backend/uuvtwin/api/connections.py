@@ -1,17 +1,28 @@
-"""Connections that send nothing, or send their headers a byte at a time, are closed.
+"""Connections that send nothing, send their headers a byte at a time, or ping without
+reading, are closed.
 
 uvicorn times out a keep-alive connection between requests, but not one that never
 completes a request's headers: two thousand of those hold as many descriptors for ever. This
 protocol gives every connection :data:`HEADER_TIMEOUT` seconds, from its opening or from its
 last response, to complete the next request's headers.
+
+uvicorn's WebSocket answers each ping at once, whether or not the client reads: a client
+that sends pings and reads nothing grows the server's write buffer by a pong a ping, as fast
+as it can send (a gigabyte in seconds). Past :data:`MAX_UNREAD` bytes unsent it is cut off.
 """
 
 import asyncio
+import logging
 
 from uvicorn.protocols.http.h11_impl import H11Protocol
+from uvicorn.protocols.websockets.websockets_sansio_impl import WebSocketsSansIOProtocol
 
 HEADER_TIMEOUT = 10.0
 """s a connection has to send a complete request head."""
+MAX_UNREAD = 4 * 2**20
+"""bytes a WebSocket client may leave unread when it pings (a stream's largest message, its
+hello, is a few hundred kB)."""
+log = logging.getLogger("uuvtwin.api")
 
 
 class TimedH11Protocol(H11Protocol):
@@ -42,3 +53,13 @@ class TimedH11Protocol(H11Protocol):
         if self.cycle is waiting_for and not upgraded and not self.transport.is_closing():
             # no request head since the timer was set: nothing to answer, just let go
             self.transport.close()
+
+
+class BoundedWebSocketProtocol(WebSocketsSansIOProtocol):
+    def handle_ping(self) -> None:
+        if self.transport.is_closing():
+            return  # cut off already: the rest of what it sent goes unanswered
+        super().handle_ping()
+        if self.transport.get_write_buffer_size() > MAX_UNREAD:
+            log.warning("websocket cut off: it pings and does not read its pongs")
+            self.transport.abort()

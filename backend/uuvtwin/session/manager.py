@@ -437,9 +437,15 @@ class Manager:
         # drawing the run's current, waves and seabed takes a few hundred ms: off the loop
         for url in req.control.listen:
             parse_listen(url)  # ValueError: the request's mistake, before anything opens
-        source = await asyncio.to_thread(
-            SimulatedSource, scenario, req.seed, req.publish, req.control
-        )
+        try:
+            source = await asyncio.to_thread(
+                SimulatedSource, scenario, req.seed, req.publish, req.control
+            )
+        except ValueError as exc:
+            # a heightmap's error names its file: the caller gave, and sees, only its name
+            folder = self.settings.seabeds
+            detail = str(exc).replace(f"{folder}{os.sep}", "") if folder else str(exc)
+            raise ValueError(detail) from None
         owner, share = _tokens()
         row = SessionRow(
             id=secrets.token_hex(8),

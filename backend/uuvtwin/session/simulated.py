@@ -8,6 +8,7 @@ the event loop never waits for the compiled kernels or OpenCV.
 import math
 import time
 from collections.abc import Sequence
+from pathlib import PurePath
 from typing import Any
 
 import cv2
@@ -500,8 +501,13 @@ class SimulatedSource:
                 "light_offset": sc.environment.dock.light_offset,
             }
         modes = sc.navigation.modes
+        scenario = sc.model_dump(mode="json")
+        seabed = scenario["environment"]["seabed"]
+        if seabed["path"]:
+            # the operator's seabeds folder stays on the server: callers know a seabed by name
+            seabed["path"] = PurePath(seabed["path"]).name
         return {
-            "scenario": sc.model_dump(mode="json"),
+            "scenario": scenario,
             "origin": {
                 "latitude": DEFAULT_ORIGIN.lat,
                 "longitude": DEFAULT_ORIGIN.lon,
