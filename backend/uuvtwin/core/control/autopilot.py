@@ -11,7 +11,7 @@ from typing import Literal, NamedTuple
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from uuvtwin.core._jit import jit
+from uuvtwin.core._jit import jit_inline
 from uuvtwin.core.control.pid import (
     ChannelSettings,
     ChannelTables,
@@ -133,7 +133,7 @@ def new_autopilot_state() -> np.ndarray:
     return np.stack([new_pid_state() for _ in range(3)])
 
 
-@jit
+@jit_inline
 def autopilot_step(
     ap: Autopilot,
     state: np.ndarray,

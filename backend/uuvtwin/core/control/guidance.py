@@ -13,7 +13,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from uuvtwin.core._jit import jit
+from uuvtwin.core._jit import jit_inline
 
 
 class Path(NamedTuple):
@@ -78,7 +78,7 @@ def helix_path(
 Point = tuple[float, float, float]
 
 
-@jit
+@jit_inline
 def _leg(path: Path, s: float) -> int:
     """Index of the polyline leg that holds arc length s (the last one past the end)."""
     i = 0
@@ -88,7 +88,7 @@ def _leg(path: Path, s: float) -> int:
     return i
 
 
-@jit
+@jit_inline
 def path_point(path: Path, s: float) -> Point:
     """Point at arc length s (straight extrapolation past the ends of a polyline)."""
     K = path.points.shape[0]
@@ -106,7 +106,7 @@ def path_point(path: Path, s: float) -> Point:
     return (p0[0] + f * (p1[0] - p0[0]), p0[1] + f * (p1[1] - p0[1]), p0[2] + f * (p1[2] - p0[2]))
 
 
-@jit
+@jit_inline
 def path_tangent(path: Path, s: float) -> Point:
     """Unit tangent at arc length s."""
     K = path.points.shape[0]
@@ -121,7 +121,7 @@ def path_tangent(path: Path, s: float) -> Point:
     return ((p1[0] - p0[0]) / leg, (p1[1] - p0[1]) / leg, (p1[2] - p0[2]) / leg)
 
 
-@jit
+@jit_inline
 def _project_on_helix(path: Path, p: np.ndarray, s_prev: float) -> float:
     s_end = path.s_points[path.points.shape[0] - 1]
     a_prev = path.angle0 + path.angle_rate * (s_prev - s_end)
@@ -130,7 +130,7 @@ def _project_on_helix(path: Path, p: np.ndarray, s_prev: float) -> float:
     return max(s_end, s_prev + da / path.angle_rate)
 
 
-@jit
+@jit_inline
 def project(path: Path, p: np.ndarray, s_prev: float) -> float:
     """The vehicle's place s* on the path, searched near its previous place s_prev.
 
@@ -166,7 +166,7 @@ def project(path: Path, p: np.ndarray, s_prev: float) -> float:
     return best_s
 
 
-@jit
+@jit_inline
 def carrot(path: Path, s: float, lookahead: float) -> Point:
     """Line-of-sight point: lookahead (m) along the tangent at s."""
     p = path_point(path, s)

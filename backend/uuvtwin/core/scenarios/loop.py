@@ -42,7 +42,7 @@ from uuvtwin.core.scenarios.rows import REF_SETPOINT
 from uuvtwin.core.vehicle.dynamics import STATE_SIZE, VehicleModel, rk4_step, rotation_rows
 
 
-@jit
+@jit_inline
 def water(
     ocean: Sea,
     g: np.ndarray,
@@ -141,7 +141,7 @@ def steer(
     return s_target
 
 
-@jit
+@jit_inline
 def record(
     path: Path,
     k: int,

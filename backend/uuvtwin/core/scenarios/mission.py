@@ -11,12 +11,11 @@ from typing import NamedTuple
 
 import numpy as np
 
-from uuvtwin.core._jit import jit
+from uuvtwin.core._jit import jit, jit_inline
 from uuvtwin.core.control.guidance import Path, helix_path
 from uuvtwin.core.control.pid import ssa
 from uuvtwin.core.scenarios.approach import docking_path
 from uuvtwin.core.scenarios.models import DockingMission, Scenario, SpiralMission
-from uuvtwin.core.vehicle.dynamics import rotation_rows
 
 SPIRAL = 0
 DOCKING = 1
@@ -57,7 +56,7 @@ class MissionLaw(NamedTuple):
     """m, off the axis within which crossing the entry plane is reaching the dock."""
 
 
-@jit
+@jit_inline
 def target_distance(law: MissionLaw, g: np.ndarray, t: float, s: float) -> float:
     """Arc length of the target point at time t (NaN before it starts)."""
     if law.kind == SPIRAL:
@@ -72,7 +71,7 @@ def target_distance(law: MissionLaw, g: np.ndarray, t: float, s: float) -> float
     return law.speed * (t - 0.5 * ta)
 
 
-@jit
+@jit_inline
 def external_pose(
     g: np.ndarray, t: float, eta: np.ndarray, v: tuple[float, float, float]
 ) -> tuple[float, float, float]:
@@ -87,14 +86,16 @@ def external_pose(
     return g[G_NAV + 6], g[G_NAV + 7], g[G_NAV + 8]
 
 
-@jit
+@jit_inline
 def nose(law: MissionLaw, x: np.ndarray) -> tuple[float, float, float]:
-    """NED position of the vehicle's nose."""
-    (r00, _, _), (r10, _, _), (r20, _, _) = rotation_rows(x[3], x[4], x[5])
+    """NED position of the vehicle's nose: along R(Theta)'s first column, which the roll
+    does not enter (two angles' cosines and sines, not three)."""
+    cth, cpsi, spsi = math.cos(x[4]), math.cos(x[5]), math.sin(x[5])
+    r00, r10, r20 = cpsi * cth, spsi * cth, -math.sin(x[4])
     return x[0] + law.nose * r00, x[1] + law.nose * r10, x[2] + law.nose * r20
 
 
-@jit
+@jit_inline
 def plane_distance(g: np.ndarray, p: tuple[float, float, float]) -> float:
     """Signed distance (m) of a point ahead of the dock's entry plane, where the dock is now
     (g[G_ENTRY], g[G_DOCK_HEADING]: it may sway)."""
@@ -109,7 +110,7 @@ def place_dock(g: np.ndarray, north: float, east: float, down: float, heading: f
     g[G_AXIS], g[G_AXIS + 1] = math.cos(heading), math.sin(heading)
 
 
-@jit
+@jit_inline
 def remember_nose(law: MissionLaw, g: np.ndarray, x: np.ndarray) -> None:
     """Keep the nose's place, its distance to the entry plane and the heading for the next
     step's crossing test."""
@@ -123,7 +124,7 @@ def remember_nose(law: MissionLaw, g: np.ndarray, x: np.ndarray) -> None:
     g[G_PSI] = x[5]
 
 
-@jit
+@jit_inline
 def entry_plane_crossing(
     law: MissionLaw, g: np.ndarray, t: float, dt: float, x: np.ndarray
 ) -> bool:

@@ -21,6 +21,7 @@ import numpy as np
 from uuvtwin.core._jit import jit, jit_inline
 from uuvtwin.core.environment.sea import Sea
 from uuvtwin.core.environment.waves import surface_elevation
+from uuvtwin.core.vec3 import Mat3
 from uuvtwin.core.vehicle.hull import myring_radius
 from uuvtwin.core.vehicle.remus100 import VehicleSettings
 
@@ -177,15 +178,17 @@ def rotation(phi: float, theta: float, psi: float) -> np.ndarray:
     return R
 
 
-Mat3 = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
-
-
 @jit
 def rotation_rows(phi: float, theta: float, psi: float) -> Mat3:
     """The rows of R(Theta) as tuples, for the hot path."""
-    cphi, sphi = math.cos(phi), math.sin(phi)
-    cth, sth = math.cos(theta), math.sin(theta)
-    cpsi, spsi = math.cos(psi), math.sin(psi)
+    return _rows(
+        math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi)
+    )
+
+
+@jit_inline
+def _rows(cphi: float, sphi: float, cth: float, sth: float, cpsi: float, spsi: float) -> Mat3:
+    """R(Theta)'s rows from the angles' cosines and sines (the dynamics needs those too)."""
     return (
         (cpsi * cth, -spsi * cphi + cpsi * sth * sphi, spsi * sphi + cpsi * cphi * sth),
         (spsi * cth, cpsi * cphi + sphi * sth * spsi, -cpsi * sphi + sth * spsi * cphi),
@@ -238,7 +241,7 @@ def coriolis(M: np.ndarray, nu: Vec6) -> Vec6:
     )
 
 
-@jit
+@jit_inline
 def damping(m: VehicleModel, nu_r: Vec6) -> Vec6:
     """D(nu_r) nu_r: quadratic drag plus body and fin lift (Prestero, sign as Fossen).
 
@@ -255,13 +258,12 @@ def damping(m: VehicleModel, nu_r: Vec6) -> Vec6:
     )
 
 
-@jit
-def restoring(m: VehicleModel, B: float, phi: float, theta: float) -> Vec6:
-    """g(eta), Fossen eq. 4.6 with the body origin at the centre of buoyancy."""
+@jit_inline
+def restoring(m: VehicleModel, B: float, cphi: float, sphi: float, cth: float, sth: float) -> Vec6:
+    """g(eta), Fossen eq. 4.6 with the body origin at the centre of buoyancy; roll and pitch
+    by their cosines and sines."""
     W = m.W
     xg, yg, zg = m.r_g[0], m.r_g[1], m.r_g[2]
-    cth, sth = math.cos(theta), math.sin(theta)
-    cphi, sphi = math.cos(phi), math.sin(phi)
     return (
         (W - B) * sth,
         -(W - B) * cth * sphi,
@@ -272,7 +274,7 @@ def restoring(m: VehicleModel, B: float, phi: float, theta: float) -> Vec6:
     )
 
 
-@jit
+@jit_inline
 def control_forces(m: VehicleModel, u_r: float, n: float, delta_s: float, delta_r: float) -> Vec6:
     """tau from the propeller (thrust, reaction torque) and the fins (lift ~ u_r^2 delta)."""
     uu = u_r * abs(u_r)
@@ -347,7 +349,12 @@ def state_derivative(
     phi, theta, psi = x[3], x[4], x[5]
     u, v, w, p, q, r = x[6], x[7], x[8], x[9], x[10], x[11]
     nu = (u, v, w, p, q, r)
-    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rotation_rows(phi, theta, psi)
+    # each angle's cosine and sine once: the rotation, g(eta) and the kinematics share them
+    cphi, sphi = math.cos(phi), math.sin(phi)
+    cth, sth = math.cos(theta), math.sin(theta)
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = _rows(
+        cphi, sphi, cth, sth, math.cos(psi), math.sin(psi)
+    )
 
     wn, we, wd = water
     an, ae, ad = water_rate
@@ -375,7 +382,7 @@ def state_derivative(
     c_rb = coriolis(m.M_RB, nu)
     c_a = coriolis(m.M_A, nu_r)
     d = damping(m, nu_r)
-    g = restoring(m, m.B * wet, phi, theta)
+    g = restoring(m, m.B * wet, cphi, sphi, cth, sth)
     tau = control_forces(m, nu_r[0], x[12], x[13], x[14])
     # M_A nu_r_dot = M_A nu_dot - M_A nu_c_dot: the fluid's acceleration moves to the right.
     ma = mat6_vec(m.M_A, nu_c_dot)
@@ -392,8 +399,7 @@ def state_derivative(
     out[0] = r00 * u + r01 * v + r02 * w
     out[1] = r10 * u + r11 * v + r12 * w
     out[2] = r20 * u + r21 * v + r22 * w
-    cphi, sphi = math.cos(phi), math.sin(phi)
-    cth, tth = math.cos(theta), math.tan(theta)
+    tth = math.tan(theta)
     out[3] = p + sphi * tth * q + cphi * tth * r
     out[4] = cphi * q - sphi * r
     out[5] = (sphi * q + cphi * r) / cth
