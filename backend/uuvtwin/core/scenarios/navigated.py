@@ -13,7 +13,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from uuvtwin.core._jit import jit
+from uuvtwin.core._jit import jit, jit_inline
 from uuvtwin.core.faults import (
     S_DEPTH,
     S_DVL,
@@ -51,7 +51,7 @@ from uuvtwin.core.sensors import imu as imu_sensor
 from uuvtwin.core.sensors import photodetector as photo_sensor
 from uuvtwin.core.sensors import usbl as usbl_sensor
 from uuvtwin.core.sensors.dock import DockParams, dock_pose, light_position
-from uuvtwin.core.sensors.ins import ins_euler_tangent, ins_ned, ins_velocity_tangent
+from uuvtwin.core.sensors.ins import ins_attitude_velocity_tangent, ins_ned, ins_velocity_tangent
 from uuvtwin.core.sensors.optics import OpticsParams
 from uuvtwin.core.vehicle.dynamics import (
     STATE_SIZE,
@@ -133,14 +133,14 @@ class NavMemory(NamedTuple):
     log_photodetector: np.ndarray
 
 
-@jit
+@jit_inline
 def estimate(nav: Navigator, mem: NavMemory, out: np.ndarray) -> tuple[float, float, float]:
-    """out = estimated eta (6,) in the origin's NED frame; returns the velocity over ground."""
+    """out = estimated eta (6,) in the origin's NED frame; returns the velocity over ground.
+    (Inlined: a call would move the reference counts of every array in nav and mem.)"""
     n, e, d = ins_ned(mem.ins, nav.filter.origin)
-    phi, theta, psi = ins_euler_tangent(mem.ins, nav.filter.origin)
+    (phi, theta, psi), v = ins_attitude_velocity_tangent(mem.ins, nav.filter.origin)
     out[0], out[1], out[2], out[3], out[4], out[5] = n, e, d, phi, theta, psi
-    v = ins_velocity_tangent(mem.ins, nav.filter.origin)
-    return v[0], v[1], v[2]
+    return v
 
 
 @jit

@@ -36,8 +36,9 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from uuvtwin.core._jit import jit, jit_inline
-from uuvtwin.core.geodesy import OMEGA_IE, Origin, gravity, ned_to_ecef_rotation, ned_to_geodetic
-from uuvtwin.core.vehicle.dynamics import rotation
+from uuvtwin.core.geodesy import OMEGA_IE, Origin, gravity, ned_to_geodetic
+from uuvtwin.core.vec3 import Mat3, Vec3, cross, minus, mtv, mv, over, plus, times, vec
+from uuvtwin.core.vehicle.dynamics import rotation_rows
 
 FIELDS: tuple[str, ...] = ("t", "valid", "omega_x", "omega_y", "omega_z", "f_x", "f_y", "f_z")
 """IMU message: t (s, the end of the sample interval), valid, the interval's mean angular
@@ -156,62 +157,47 @@ def compile_imu(settings: ImuSettings) -> ImuParams:
 
 
 @jit_inline
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return np.array(
-        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-    )
-
-
-@jit_inline
-def _mv(M: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """M v, summed in a fixed order (BLAS would not promise the same bits everywhere)."""
-    out = np.empty(3)
-    for i in range(3):
-        out[i] = M[i, 0] * v[0] + M[i, 1] * v[1] + M[i, 2] * v[2]
-    return out
-
-
-@jit_inline
-def _mtv(M: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """M^T v."""
-    out = np.empty(3)
-    for i in range(3):
-        out[i] = M[0, i] * v[0] + M[1, i] * v[1] + M[2, i] * v[2]
-    return out
+def _down_in_tangent(origin: Origin, lat: float, lon: float) -> Vec3:
+    """The ellipsoid's down at (lat, lon) in the origin's NED frame T: C_eT^T C_en[:, 2]
+    with both of :func:`ned_to_ecef_rotation`'s matrices written out (no arrays)."""
+    sl, cl = math.sin(lat), math.cos(lat)
+    so, co = math.sin(lon), math.cos(lon)
+    down_e = (-cl * co, -cl * so, -sl)
+    sl, cl = math.sin(origin.lat), math.cos(origin.lat)
+    so, co = math.sin(origin.lon), math.cos(origin.lon)
+    return mtv(((-sl * co, -so, -cl * co), (-sl * so, co, -cl * so), (cl, 0.0, -sl)), down_e)
 
 
 class _Instant(NamedTuple):
-    w_ib: np.ndarray
+    w_ib: Vec3
     """rad/s, ω_ib^b."""
-    f: np.ndarray
+    f: Vec3
     """m/s², f^b."""
-    w_dot: np.ndarray
+    w_dot: Vec3
     """rad/s², dω_ib^b/dt."""
-    w_Tb: np.ndarray
+    w_Tb: Vec3
     """rad/s, the body's rate relative to T (ν's p, q, r)."""
-    C_Tb: np.ndarray
-    a_T: np.ndarray
+    C_Tb: Mat3
+    a_T: Vec3
     """m/s², acceleration relative to the earth, in T."""
-    w_ie_T: np.ndarray
+    w_ie_T: Vec3
 
 
 @jit_inline
 def _instant(origin: Origin, eta: np.ndarray, nu: np.ndarray, nu_dot: np.ndarray) -> _Instant:
     lat, lon, h = ned_to_geodetic(origin, eta[0], eta[1], eta[2])
-    C_Tb = rotation(eta[3], eta[4], eta[5])
-    C_eT = ned_to_ecef_rotation(origin.lat, origin.lon)
-    C_en = ned_to_ecef_rotation(lat, lon)
-    v_b = nu[0:3].copy()
-    w_b = nu[3:6].copy()
-    v_T = _mv(C_Tb, v_b)
-    a_T = _mv(C_Tb, nu_dot[0:3] + _cross(w_b, v_b))
-    w_ie_T = np.array([OMEGA_IE * math.cos(origin.lat), 0.0, -OMEGA_IE * math.sin(origin.lat)])
-    down_T = _mtv(C_eT, C_en[:, 2].copy())
-    f_T = a_T + 2.0 * _cross(w_ie_T, v_T) - gravity(lat, h) * down_T
-    w_ie_b = _mtv(C_Tb, w_ie_T)
+    C_Tb = rotation_rows(eta[3], eta[4], eta[5])
+    v_b = vec(nu)
+    w_b = vec(nu, 3)
+    v_T = mv(C_Tb, v_b)
+    a_T = mv(C_Tb, plus(vec(nu_dot), cross(w_b, v_b)))
+    w_ie_T = (OMEGA_IE * math.cos(origin.lat), 0.0, -OMEGA_IE * math.sin(origin.lat))
+    down_T = _down_in_tangent(origin, lat, lon)
+    f_T = minus(plus(a_T, times(2.0, cross(w_ie_T, v_T))), times(gravity(lat, h), down_T))
+    w_ie_b = mtv(C_Tb, w_ie_T)
     # the earth's rate is fixed in T, so in the body it turns against the body's rate
-    w_dot = nu_dot[3:6] - _cross(w_b, w_ie_b)
-    return _Instant(w_b + w_ie_b, _mtv(C_Tb, f_T), w_dot, w_b, C_Tb, a_T, w_ie_T)
+    w_dot = minus(vec(nu_dot, 3), cross(w_b, w_ie_b))
+    return _Instant(plus(w_b, w_ie_b), mtv(C_Tb, f_T), w_dot, w_b, C_Tb, a_T, w_ie_T)
 
 
 @jit
@@ -224,8 +210,8 @@ def imu_truth(origin: Origin, eta: np.ndarray, nu: np.ndarray, nu_dot: np.ndarra
     """
     s = _instant(origin, eta, nu, nu_dot)
     out = np.empty(6)
-    out[0:3] = s.w_ib
-    out[3:6] = s.f
+    out[0], out[1], out[2] = s.w_ib
+    out[3], out[4], out[5] = s.f
     return out
 
 
@@ -260,12 +246,21 @@ def imu_interval_truth(
     """
     s0 = _instant(origin, eta0, nu0, nu_dot0)
     s1 = _instant(origin, eta1, nu1, nu_dot1)
-    jerk = (s1.a_T - s0.a_T) / dt
-    fd0 = _mtv(s0.C_Tb, jerk + 2.0 * _cross(s0.w_ie_T, s0.a_T)) - _cross(s0.w_Tb, s0.f)
-    fd1 = _mtv(s1.C_Tb, jerk + 2.0 * _cross(s1.w_ie_T, s1.a_T)) - _cross(s1.w_Tb, s1.f)
+    jerk = over(minus(s1.a_T, s0.a_T), dt)
+    fd0 = minus(
+        mtv(s0.C_Tb, plus(jerk, times(2.0, cross(s0.w_ie_T, s0.a_T)))),
+        cross(s0.w_Tb, s0.f),
+    )
+    fd1 = minus(
+        mtv(s1.C_Tb, plus(jerk, times(2.0, cross(s1.w_ie_T, s1.a_T)))),
+        cross(s1.w_Tb, s1.f),
+    )
+    k = dt / 12.0
     out = np.empty(6)
-    out[0:3] = 0.5 * (s0.w_ib + s1.w_ib) + dt / 12.0 * (s0.w_dot - s1.w_dot)
-    out[3:6] = 0.5 * (s0.f + s1.f) + dt / 12.0 * (fd0 - fd1)
+    out[0], out[1], out[2] = plus(
+        times(0.5, plus(s0.w_ib, s1.w_ib)), times(k, minus(s0.w_dot, s1.w_dot))
+    )
+    out[3], out[4], out[5] = plus(times(0.5, plus(s0.f, s1.f)), times(k, minus(fd0, fd1)))
     return out
 
 

@@ -59,6 +59,7 @@ from uuvtwin.core.geodesy import (
     ned_to_geodetic,
     radii,
 )
+from uuvtwin.core.vec3 import Mat3, cross, minus, mv, over, plus, times, vec
 from uuvtwin.core.vehicle.dynamics import rotation
 
 LAT, LON, H = 0, 1, 2
@@ -71,22 +72,27 @@ PREV_DT = 17
 STATE_SIZE = 18
 
 
-@jit
-def quat_mul(p: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Hamilton product p ⊗ q (w, x, y, z)."""
-    return np.array(
-        [
-            p[0] * q[0] - p[1] * q[1] - p[2] * q[2] - p[3] * q[3],
-            p[0] * q[1] + p[1] * q[0] + p[2] * q[3] - p[3] * q[2],
-            p[0] * q[2] - p[1] * q[3] + p[2] * q[0] + p[3] * q[1],
-            p[0] * q[3] + p[1] * q[2] - p[2] * q[1] + p[3] * q[0],
-        ]
+Quat = tuple[float, float, float, float]
+
+
+@jit_inline
+def _qmul(p: Quat, q: Quat) -> Quat:
+    return (
+        p[0] * q[0] - p[1] * q[1] - p[2] * q[2] - p[3] * q[3],
+        p[0] * q[1] + p[1] * q[0] + p[2] * q[3] - p[3] * q[2],
+        p[0] * q[2] - p[1] * q[3] + p[2] * q[0] + p[3] * q[1],
+        p[0] * q[3] + p[1] * q[2] - p[2] * q[1] + p[3] * q[0],
     )
 
 
 @jit
-def quat_from_rotation_vector(x: float, y: float, z: float) -> np.ndarray:
-    """The quaternion of a turn by |v| about v = (x, y, z), rad."""
+def quat_mul(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Hamilton product p ⊗ q (w, x, y, z)."""
+    return np.array(_qmul((p[0], p[1], p[2], p[3]), (q[0], q[1], q[2], q[3])))
+
+
+@jit_inline
+def _qrot(x: float, y: float, z: float) -> Quat:
     n2 = x * x + y * y + z * z
     n = math.sqrt(n2)
     if n < 1e-6:
@@ -96,7 +102,13 @@ def quat_from_rotation_vector(x: float, y: float, z: float) -> np.ndarray:
     else:
         c = math.cos(0.5 * n)
         s = math.sin(0.5 * n) / n
-    return np.array([c, s * x, s * y, s * z])
+    return (c, s * x, s * y, s * z)
+
+
+@jit
+def quat_from_rotation_vector(x: float, y: float, z: float) -> np.ndarray:
+    """The quaternion of a turn by |v| about v = (x, y, z), rad."""
+    return np.array(_qrot(x, y, z))
 
 
 @jit
@@ -118,20 +130,25 @@ def quat_from_euler(phi: float, theta: float, psi: float) -> np.ndarray:
     return q
 
 
+@jit_inline
+def _dcm_rows(q: Quat) -> Mat3:
+    w, x, y, z = q
+    return (
+        (1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)),
+        (2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x)),
+        (2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)),
+    )
+
+
 @jit
 def quat_to_dcm(q: np.ndarray) -> np.ndarray:
     """C (3, 3) of a unit quaternion: body → navigation frame."""
-    w, x, y, z = q[0], q[1], q[2], q[3]
     C = np.empty((3, 3))
-    C[0, 0] = 1.0 - 2.0 * (y * y + z * z)
-    C[0, 1] = 2.0 * (x * y - w * z)
-    C[0, 2] = 2.0 * (x * z + w * y)
-    C[1, 0] = 2.0 * (x * y + w * z)
-    C[1, 1] = 1.0 - 2.0 * (x * x + z * z)
-    C[1, 2] = 2.0 * (y * z - w * x)
-    C[2, 0] = 2.0 * (x * z - w * y)
-    C[2, 1] = 2.0 * (y * z + w * x)
-    C[2, 2] = 1.0 - 2.0 * (x * x + y * y)
+    (
+        (C[0, 0], C[0, 1], C[0, 2]),
+        (C[1, 0], C[1, 1], C[1, 2]),
+        (C[2, 0], C[2, 1], C[2, 2]),
+    ) = _dcm_rows((q[0], q[1], q[2], q[3]))
     return C
 
 
@@ -217,13 +234,6 @@ def ins_init_from_truth(origin: Origin, eta: np.ndarray, nu: np.ndarray) -> np.n
 
 
 @jit_inline
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return np.array(
-        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-    )
-
-
-@jit_inline
 def _rotate(C: np.ndarray, v: np.ndarray) -> np.ndarray:
     """C v, summed in a fixed order (BLAS would not promise the same bits everywhere)."""
     out = np.empty(3)
@@ -236,66 +246,65 @@ def _rotate(C: np.ndarray, v: np.ndarray) -> np.ndarray:
 def ins_step(state: np.ndarray, omega_ib: np.ndarray, f_b: np.ndarray, dt: float) -> None:
     """Advance the state in place by dt (s), given the IMU's mean angular rate ω_ib^b
     (rad/s) and mean specific force f^b (m/s²) over that interval (its increments / dt)."""
-    a = omega_ib * dt  # Δθ
-    u = f_b * dt  # Δv
+    a = times(dt, vec(omega_ib))  # Δθ
+    u = times(dt, vec(f_b))  # Δv
     if state[HAVE_PREV] > 0.0 and abs(dt - state[PREV_DT]) <= 1e-9 * dt:
-        a0 = state[PREV_DTHETA : PREV_DTHETA + 3].copy()
-        u0 = state[PREV_DV : PREV_DV + 3].copy()
+        a0 = vec(state, PREV_DTHETA)
+        u0 = vec(state, PREV_DV)
     else:
-        a0 = np.zeros(3)  # no neighbour on this grid: drop the third-order terms once
-        u0 = np.zeros(3)
+        a0 = (0.0, 0.0, 0.0)  # no neighbour on this grid: drop the third-order terms once
+        u0 = (0.0, 0.0, 0.0)
     # rotation vector of the body: increment plus the two-sample coning term
-    phi_b = a + _cross(a0, a) / 12.0
+    phi_b = plus(a, over(cross(a0, a), 12.0))
     # specific-force increment in the body frame at the interval's start: the body's turn
     # during the interval to second order (the α×(α×Δv) term rectifies in a roll: 1e-4
     # m/s² at 0.6 rad/s, 50 Hz) and the two-sample sculling term
-    a_x_u = _cross(a, u)
-    dv_b = u + 0.5 * a_x_u + _cross(a, a_x_u) / 6.0 + (_cross(a0, u) + _cross(u0, a)) / 12.0
-    q_body = quat_from_rotation_vector(phi_b[0], phi_b[1], phi_b[2])
-
+    a_x_u = cross(a, u)
+    dv_b = plus(
+        plus(plus(u, times(0.5, a_x_u)), over(cross(a, a_x_u), 6.0)),
+        over(plus(cross(a0, u), cross(u0, a)), 12.0),
+    )
+    q_body = _qrot(phi_b[0], phi_b[1], phi_b[2])
     lat0, lon0, h0 = state[LAT], state[LON], state[H]
-    v0 = state[V].copy()
-    q0 = state[Q].copy()
-    dv_n0 = _rotate(quat_to_dcm(q0), dv_b)
-
+    v0 = vec(state, 3)
+    q0 = (state[6], state[7], state[8], state[9])
+    dv_n0 = mv(_dcm_rows(q0), dv_b)
     lat_m, h_m = lat0, h0
-    v_m = v0.copy()
+    v_m = v0
     lat1, lon1, h1 = lat0, lon0, h0
-    v1 = v0.copy()
-    q1 = q0.copy()
+    v1 = v0
+    q1 = q0
     for _ in range(2):  # predictor, then corrector with the mid-step from the predictor
         R_M, R_N = radii(lat_m)
         sl, cl = math.sin(lat_m), math.cos(lat_m)
-        w_ie = np.array([OMEGA_IE * cl, 0.0, -OMEGA_IE * sl])
-        w_en = np.array(
-            [
-                v_m[1] / (R_N + h_m),
-                -v_m[0] / (R_M + h_m),
-                -v_m[1] * (sl / cl) / (R_N + h_m),
-            ]
+        w_ie = (OMEGA_IE * cl, 0.0, -OMEGA_IE * sl)
+        w_en = (
+            v_m[1] / (R_N + h_m),
+            -v_m[0] / (R_M + h_m),
+            -v_m[1] * (sl / cl) / (R_N + h_m),
         )
-        zeta = (w_ie + w_en) * dt
-        q1 = quat_mul(quat_from_rotation_vector(-zeta[0], -zeta[1], -zeta[2]), quat_mul(q0, q_body))
-        q1 = q1 / math.sqrt(q1[0] ** 2 + q1[1] ** 2 + q1[2] ** 2 + q1[3] ** 2)
+        zeta = times(dt, plus(w_ie, w_en))
+        q1 = _qmul(_qrot(-zeta[0], -zeta[1], -zeta[2]), _qmul(q0, q_body))
+        norm = math.sqrt(q1[0] ** 2 + q1[1] ** 2 + q1[2] ** 2 + q1[3] ** 2)
+        q1 = (q1[0] / norm, q1[1] / norm, q1[2] / norm, q1[3] / norm)
         # the navigation frame turns by ζ meanwhile: resolve the increment at mid-interval
-        dv_n = dv_n0 - 0.5 * _cross(zeta, dv_n0)
-        coriolis = _cross(2.0 * w_ie + w_en, v_m)
-        v1 = v0 + dv_n - coriolis * dt
-        v1[2] += gravity(lat_m, h_m) * dt
-        v_m = 0.5 * (v0 + v1)
+        dv_n = minus(dv_n0, times(0.5, cross(zeta, dv_n0)))
+        coriolis = cross(plus(times(2.0, w_ie), w_en), v_m)
+        v1 = minus(plus(v0, dv_n), times(dt, coriolis))
+        v1 = (v1[0], v1[1], v1[2] + gravity(lat_m, h_m) * dt)
+        v_m = times(0.5, plus(v0, v1))
         h1 = h0 - v_m[2] * dt
         h_m = 0.5 * (h0 + h1)
         lat1 = lat0 + v_m[0] / (R_M + h_m) * dt
         lon1 = lon0 + v_m[1] / ((R_N + h_m) * cl) * dt
         lat_m = 0.5 * (lat0 + lat1)
-
     state[LAT] = lat1
     state[LON] = lon1
     state[H] = h1
-    state[V] = v1
-    state[Q] = q1
-    state[PREV_DTHETA : PREV_DTHETA + 3] = a
-    state[PREV_DV : PREV_DV + 3] = u
+    state[3], state[4], state[5] = v1
+    state[6], state[7], state[8], state[9] = q1
+    state[PREV_DTHETA], state[PREV_DTHETA + 1], state[PREV_DTHETA + 2] = a
+    state[PREV_DV], state[PREV_DV + 1], state[PREV_DV + 2] = u
     state[HAVE_PREV] = 1.0
     state[PREV_DT] = dt
 
@@ -333,6 +342,17 @@ def ins_euler_tangent(state: np.ndarray, origin: Origin) -> tuple[float, float, 
 def ins_velocity_tangent(state: np.ndarray, origin: Origin) -> np.ndarray:
     """(3,) velocity over ground, m/s, in the origin's NED frame."""
     return _rotate(_tangent_attitude(origin, state)[0], state[V].copy())
+
+
+@jit
+def ins_attitude_velocity_tangent(
+    state: np.ndarray, origin: Origin
+) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """:func:`ins_euler_tangent` and :func:`ins_velocity_tangent` at once (one rotation
+    between the frames for both)."""
+    C_Tn, C_Tb = _tangent_attitude(origin, state)
+    v = _rotate(C_Tn, state[V].copy())
+    return dcm_to_euler(C_Tb), (v[0], v[1], v[2])
 
 
 @jit
