@@ -38,7 +38,14 @@ from uuvtwin.io.protocol import (
     Setpoint,
     VehicleGeometry,
 )
-from uuvtwin.io.recording import Recorder, Recording, RecordingError, is_complete, recover
+from uuvtwin.io.recording import (
+    Recorder,
+    Recording,
+    RecordingError,
+    _Writer,
+    is_complete,
+    recover,
+)
 
 START_NS = 1_781_000_000_123_456_789
 RATE = 50.0
@@ -352,6 +359,39 @@ def test_chunked_file_has_many_chunks(chunked_path: Path) -> None:
         summary = make_reader(f).get_summary()
     assert summary is not None
     assert len(summary.chunk_indexes) >= N_FRAMES // 7
+
+
+def test_the_batch_writer_writes_what_mcaps_writer_writes(tmp_path: Path) -> None:
+    """The recorder adds a frame's messages in one call into mcap's chunk: the file must be
+    byte for byte what mcap's own add_message writes, across chunk ends (small chunks),
+    with times that go back (an event stamped before the frame already written)."""
+    rng = np.random.default_rng(3)
+    batches = [
+        (int(t), [(int(c), rng.bytes(int(rng.integers(0, 300)))) for c in rng.integers(0, 3, 4)])
+        for t in np.cumsum(rng.integers(-5, 40, 400)) + 10**9
+    ]
+    files = []
+    for name in ("mcap", "batch"):
+        path = tmp_path / f"{name}.mcap"
+        with open(path, "wb") as f:
+            writer = _Writer(f, chunk_size=4096)
+            writer.start(profile="p", library="l")
+            schema = writer.register_schema("s", "jsonschema", b"{}")
+            channels = [writer.register_channel(f"/c{i}", "json", schema) for i in range(3)]
+            for t, messages in batches:
+                if name == "batch":
+                    writer.add_messages(t, [(channels[c], data) for c, data in messages])
+                    continue
+                for c, data in messages:
+                    writer.add_message(channels[c], log_time=t, data=data, publish_time=t)
+            writer.finish()
+        files.append(path.read_bytes())
+    assert files[0] == files[1]
+    with open(tmp_path / "batch.mcap", "rb") as f:
+        got = [
+            (m.log_time, m.data) for _, _, m in make_reader(f).iter_messages(log_time_order=False)
+        ]
+    assert got == [(t, data) for t, messages in batches for _, data in messages]
 
 
 def check_frame_at(rec: Recording, ks: range) -> None:
