@@ -131,7 +131,9 @@ class _Wire:
         self.binary = binary
         self.buf = b""
         if self.kind in ("ws", "wss"):
-            self.ws = ws_connect(url, open_timeout=timeout, max_size=2**20)
+            # no permessage-deflate: deflating messages of a few hundred bytes costs both
+            # ends at every one and saves nothing worth it on a control link
+            self.ws = ws_connect(url, open_timeout=timeout, max_size=2**20, compression=None)
         elif self.kind in ("tcp", "udp"):
             family = socket.SOCK_STREAM if self.kind == "tcp" else socket.SOCK_DGRAM
             self.sock = socket.socket(socket.AF_INET, family)
@@ -309,7 +311,9 @@ class AsyncController(_State):
 
     async def __aenter__(self) -> "AsyncController":
         if self.kind in ("ws", "wss"):
-            ws = await ws_connect_async(self.url, open_timeout=self.timeout, max_size=2**20)
+            ws = await ws_connect_async(
+                self.url, open_timeout=self.timeout, max_size=2**20, compression=None
+            )  # no permessage-deflate, as for the blocking link
             self._send, self._recv, self._close = ws.send, ws.recv, ws.close
         elif self.kind == "tcp":
             parts = urlsplit(self.url)

@@ -34,6 +34,12 @@ TICK = 0.02
 """s of wall time between the clock's ticks (the simulation's 50 Hz at 1×)."""
 IDLE_FLUSH = 0.5
 """s: a paused or finished session's recorder is flushed this often (the crash window)."""
+INLINE_WALL = 0.002
+"""s: a batch expected to take less runs on the event loop itself. Handing it to a worker
+thread and back, the two threads taking the interpreter lock from each other, costs more
+than such a batch: a lockstep run answered in process went 130-146x real time inline
+against 78-87x through the thread (measured). A longer batch would hold up every other
+session's watchers: it goes to the thread."""
 
 
 class SessionError(Exception):
@@ -202,6 +208,9 @@ class Session:
         self._task: asyncio.Task[None] | None = None
         self._scene: dict[str, Any] | None = None
         self._last_capture = -math.inf
+        self._step_wall = math.inf
+        """s of wall time the last batch took a step (steps, frames and recording): whether
+        the next batch runs on the event loop (:data:`INLINE_WALL`)."""
         self._last_frame: str | None = None
         """The newest frame sent, for a watcher who joins while the clock stands still."""
         self._on_change = on_change
@@ -390,9 +399,12 @@ class Session:
     async def _advance(self, n: int, force_last: bool = False) -> None:
         async with self._lock:
             want_camera = self._camera_watched()
-            # one hop with the recording in it: recorded in a second hop while the tick goes
-            # out, the worker took the interpreter lock from the sending (measured slower)
-            made = await asyncio.to_thread(self._work, n, want_camera)
+            if n * self._step_wall <= INLINE_WALL and not want_camera:
+                made = self._work(n, want_camera)
+            else:
+                # one hop with the recording in it: recorded in a second hop while the tick
+                # goes out, the worker took the interpreter lock from the sending (measured)
+                made = await asyncio.to_thread(self._work, n, want_camera)
         if self.pilot is not None:
             self.pilot.flush()  # the tick out at once: a lockstep run waits for its answer
         frames, events = made.texts, made.events
@@ -422,6 +434,7 @@ class Session:
     def _work(self, n: int, want_camera: bool) -> _Made:
         """In the worker thread: step the source, stamp and record what it made."""
         src = self.source
+        began = time.perf_counter()
         frames, events = src.step(n)
         made = _Made(frames, events)
         stamp = time.time_ns()
@@ -442,6 +455,7 @@ class Session:
         if want_camera and src.t - self._last_capture >= 1.0 / self.capture_rate - 1e-9:
             made.images = self._capture()
         self._record(made)
+        self._step_wall = (time.perf_counter() - began) / max(1, n)
         return made
 
     def _record(self, made: _Made) -> None:
