@@ -7,16 +7,18 @@ Run from backend/:  ``uv run --frozen python ../bench/bench_import.py [--mb 16]
 
 - tlog: a BlueROV2's MAVLink 2 mix (bench_decoders' messages, ATTITUDE every other one)
   with the .tlog's 8-byte time before each, repeated to the size asked with the times
-  running on; the reader (``uuvtwin.imports.readers``, every reading made) and the whole
-  import (frames at 10 Hz into a recording), against pymavlink's ``mavlogfile.recv_msg``
-  loop over the same file.
+  running on; the reader as columns (``tlog.batches``: every message checked, every reading's
+  values computed, a numpy column a field), as objects (``uuvtwin.imports.readers``: a
+  ``Reading`` for every message) and the whole import (frames at 10 Hz into a recording),
+  against pymavlink's ``mavlogfile.recv_msg`` loop over the same file, interleaved.
 - nmea: GGA, RMC, HDT, PASHR and PNORBT7 lines (bench_decoders' messages) repeated; the
   reader, against ``pynmea2.parse`` of each line.
 - memory: ``uuvtwin serve`` on 127.0.0.1, the .tlog of ``--memory-mb`` streamed to
   ``POST /api/recordings``, the job polled to its end; the server's peak resident set
   (VmHWM) and its resident set before the upload.
 
-Rates are of CPU time (one core's work on a shared machine), best of 3 for the readers.
+Rates are of CPU time (one core's work on a shared machine), best of 3 for the readers and
+pymavlink.
 Target (issue 11): >= 50 MB/s for MAVLink and NMEA; < 300 MB resident importing 1 GB.
 """
 
@@ -40,7 +42,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 from bench_decoders import mavlink_messages, nmea_messages  # noqa: E402
 from live_server import Server  # noqa: E402
-from uuvtwin.imports import readers  # noqa: E402
+from uuvtwin.imports import readers, tlog  # noqa: E402
 from uuvtwin.imports.build import import_file  # noqa: E402
 from uuvtwin.imports.report import Report  # noqa: E402
 
@@ -93,6 +95,11 @@ def read_all(path: Path, fmt: str) -> int:
     return sum(1 for _ in readers.read(path, fmt, report))
 
 
+def read_columns(path: Path) -> int:
+    report = Report("tlog")
+    return sum(len(c.order) for batch in tlog.batches(path, report) for _, c in batch)
+
+
 def pymavlink_loop(path: Path) -> int:
     from pymavlink import mavutil
 
@@ -113,17 +120,29 @@ def pynmea2_loop(path: Path) -> int:
 
 
 def throughput(folder: Path, size: float) -> None:
-    tlog = folder / "bench.tlog"
-    n = write_tlog(tlog, size)
-    mb = tlog.stat().st_size / MB
-    ours = mb / cpu(lambda: read_all(tlog, "tlog"))
-    theirs = mb / cpu(lambda: pymavlink_loop(tlog), 1)
-    whole = mb / cpu(lambda: import_file(tlog, folder / "recordings"), 1)
+    log = folder / "bench.tlog"
+    n = write_tlog(log, size)
+    mb = log.stat().st_size / MB
+    read_columns(log)  # the kernels loaded (or compiled) once, outside the clock
+    # interleaved, so that the other engineers' load falls on both alike
+    columns = objects = theirs = 0.0
+    for _ in range(3):
+        columns = max(columns, mb / cpu(lambda: read_columns(log), 1))
+        objects = max(objects, mb / cpu(lambda: read_all(log, "tlog"), 1))
+        theirs = max(theirs, mb / cpu(lambda: pymavlink_loop(log), 1))
+    whole = mb / cpu(lambda: import_file(log, folder / "recordings"), 1)
     print(f"tlog: {mb:.1f} MB, {n} messages")
-    print(f"  reader          {ours:7.2f} MB/s CPU ({ours * MB / (mb * MB / n):,.0f} msg/s)")
+    print(f"  reader, columns {columns:7.2f} MB/s CPU ({columns * n / mb:,.0f} msg/s)")
+    print(f"  reader, objects {objects:7.2f} MB/s CPU (a Reading object for every message)")
     print(f"  whole import    {whole:7.2f} MB/s CPU (readings, frames at 10 Hz, recording)")
-    print(f"  pymavlink loop  {theirs:7.2f} MB/s CPU   ratio reader/pymavlink {ours / theirs:.2f}")
-    print(f"  target {TARGET_MB_S:.0f} MB/s: {'met' if ours >= TARGET_MB_S else 'NOT met'}")
+    print(
+        f"  pymavlink loop  {theirs:7.2f} MB/s CPU   ratio columns/pymavlink "
+        f"{columns / theirs:.1f}, objects/pymavlink {objects / theirs:.1f}"
+    )
+    print(
+        f"  target {TARGET_MB_S:.0f} MB/s: columns {'met' if columns >= TARGET_MB_S else 'NOT met'}"
+        f", objects {'met' if objects >= TARGET_MB_S else 'NOT met'}"
+    )
     nmea = folder / "bench.nmea"
     n = write_nmea(nmea, size)
     mb = nmea.stat().st_size / MB

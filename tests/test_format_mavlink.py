@@ -7,6 +7,7 @@ clydemcqueen/ardusub_log_tools are binary and cannot be read from the reference 
 the shared pymavlink sample is a DataFlash log, not a MAVLink stream (the next issue's)."""
 
 import math
+import re
 import struct
 from datetime import UTC, datetime, timedelta
 from typing import Any
@@ -17,6 +18,7 @@ from hypothesis import strategies as st
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from uuvtwin.live.formats import decoder, encoder
+from uuvtwin.live.formats.binary import Bad, BinaryDecoder, Good, Outcome
 from uuvtwin.live.formats.mavlink import SURFACE_PRESSURE, WATER_DENSITY, Decoder, G, heartbeat
 from uuvtwin.live.reading import Reading
 
@@ -44,6 +46,12 @@ def one(data: bytes) -> Reading:
     assert len(readings) == 1, (readings, d.counters)
     assert (d.counters.checksum_errors, d.counters.framing_errors, d.counters.skipped) == (0, 0, 0)
     return readings[0]
+
+
+@pytest.fixture(autouse=True, scope="module")
+def compiled() -> None:
+    """The decoder's kernels loaded (or compiled) once, before hypothesis times a test."""
+    Decoder().feed(packed(sender().attitude_encode(1, 0, 0, 0, 0, 0, 0)))
 
 
 angle = st.floats(-3.0, 3.0, width=32)
@@ -376,7 +384,7 @@ def messages(draw: st.DrawFn) -> bytes:
             draw(lat),
             draw(lon),
             0,
-            draw(st.integers(-9e5, 0)),
+            draw(st.integers(-900_000, 0)),
             1,
             2,
             3,
@@ -454,3 +462,97 @@ def test_random_bytes_never_raise(data: bytes, chunk: int) -> None:
         d.feed(data[i : i + chunk])
     assert d.counters.bytes == len(data)
     assert d.counters.skipped <= len(data)
+
+
+class PymavlinkFrames(BinaryDecoder):
+    """The reference framing: the shared scan of :mod:`binary` over pymavlink's own ``decode``
+    of each frame (what the decoder did before its framing was compiled). A reading per frame,
+    of its kind only."""
+
+    format = "mavlink"
+
+    def __init__(self) -> None:
+        super().__init__(re.compile(b"[\xfd\xfe]"), 1)
+        self._mav = mavlink.MAVLink(None)
+
+    def _read(self, buf: bytearray, at: int) -> Outcome:
+        if len(buf) - at < 3:
+            return None
+        if buf[at] == mavlink.PROTOCOL_MARKER_V2:
+            flags = buf[at + 2]
+            if flags & ~mavlink.MAVLINK_IFLAG_SIGNED:
+                return Bad(False, f"MAVLink 2 incompat_flags 0x{flags:02x}")
+            size = mavlink.HEADER_LEN_V2 + buf[at + 1] + 2
+            size += mavlink.MAVLINK_SIGNATURE_BLOCK_LEN if flags & 1 else 0
+        else:
+            size = mavlink.HEADER_LEN_V1 + buf[at + 1] + 2
+        if len(buf) - at < size:
+            return None
+        try:
+            msg = self._mav.decode(buf[at : at + size])
+        except mavlink.MAVError as error:
+            return Bad(error.message.startswith("invalid MAVLink CRC"), error.message, size)
+        if isinstance(msg, mavlink.MAVLink_unknown):
+            return Bad(False, f"{msg.get_type()}: not in the dialect, CRC not checkable", size)
+        return Good(size, msg.get_type(), [Reading(msg.get_type(), "ins", False)])
+
+
+def chunked(d: Any, stream: bytes, cuts: list[int]) -> list[Reading]:
+    got: list[Reading] = []
+    for a, b in zip([0, *cuts], [*cuts, len(stream)], strict=True):
+        got += d.feed(stream[a:b])
+    return got
+
+
+def same_framing(stream: bytes, cuts: list[int]) -> None:
+    ours, theirs = Decoder(), PymavlinkFrames()
+    got, reference = chunked(ours, stream, cuts), chunked(theirs, stream, cuts)
+    assert vars(ours.counters) == vars(theirs.counters)
+    assert ours.pending == theirs.pending
+    made = {r.offset for r in got}
+    assert made <= {r.offset for r in reference}
+    assert [r.kind for r in got] == [r.kind for r in reference if r.offset in made]
+
+
+@settings(max_examples=300, deadline=None, derandomize=True)
+@given(damaged_streams())
+def test_framing_is_pymavlink_s_decode_over_the_shared_scan(
+    case: tuple[bytes, list[bytes], int, list[int]],
+) -> None:
+    """Every frame found, every problem counted and worded, every byte skipped as the shared
+    scan of binary.py finds them with pymavlink's own decode of each frame, in any chunks."""
+    stream, _, _, cuts = case
+    same_framing(stream, cuts)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.lists(
+        st.one_of(
+            messages(),
+            st.binary(max_size=40),
+            st.sampled_from(
+                [b"\xfd\x04\x02", b"\xfe\xff", b"\xfd\x00\x00\x00\x00\x00\xff\xff\xff"]
+            ),
+        ),
+        max_size=12,
+    ),
+    st.lists(st.integers(0, 600), max_size=6),
+)
+def test_framing_of_false_starts_unknown_ids_and_flags(parts: list[bytes], cuts: list[int]) -> None:
+    stream = b"".join(parts)
+    same_framing(stream, sorted(c for c in cuts if c <= len(stream)))
+
+
+def test_unknown_id_and_incompat_flags_are_worded_as_before() -> None:
+    good = packed(sender().attitude_encode(1, 0.25, 0, 0, 0, 0, 0))
+    unknown = bytearray(good)
+    unknown[7:10] = (60_000).to_bytes(3, "little")
+    flagged = bytearray(good)
+    flagged[2] = 0x04
+    d = Decoder()
+    assert len(d.feed(bytes(unknown) + bytes(flagged) + good)) == 1
+    assert [what for _, what in d.counters.problems] == [
+        "UNKNOWN_60000: not in the dialect, CRC not checkable",
+        "MAVLink 2 incompat_flags 0x04",
+    ]

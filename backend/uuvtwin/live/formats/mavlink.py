@@ -1,11 +1,15 @@
-"""``format=mavlink``: MAVLink 1 and 2 from an ArduSub (BlueROV2) vehicle, with pymavlink.
+"""``format=mavlink``: MAVLink 1 and 2 from an ArduSub (BlueROV2) vehicle.
 
-pymavlink checks each frame (CRC with its message's CRC_EXTRA, header) and unpacks it
-(``MAVLink.decode``); the framing is the shared scan of :mod:`.binary`, because pymavlink's
-own parse loop skips a failed frame's whole claimed length and so loses a good frame that
-follows a false start byte (0xFE, 0xFD) in garbage. A frame of a message the ardupilotmega
-dialect does not know cannot have its CRC checked: it is a framing error. Signed frames are
-read without checking their signature (the twin holds no key).
+The frames are checked as pymavlink's ``MAVLink.decode`` checks them (CRC with the
+message's CRC_EXTRA, header) and their payloads laid out as pymavlink's message definitions
+say, but a whole buffer at once in compiled code (:mod:`.mavlink_scan`): a log holds millions
+of frames, and pymavlink takes ~10 µs and an object for each. The framing is the shared scan's
+rule (:mod:`.binary`), because pymavlink's own parse loop skips a failed frame's whole claimed
+length and so loses a good frame that follows a false start byte (0xFE, 0xFD) in garbage. A
+frame of a message the ardupilotmega dialect does not know cannot have its CRC checked: it is
+a framing error. Signed frames are read without checking their signature (the twin holds no
+key). The readings come as columns, a kind at a time (:meth:`Decoder.decode`, for a log), or
+as :class:`Reading` objects in the stream's order (:meth:`Decoder.feed`, for a link).
 
 Readings, in the twin's units:
 
@@ -31,15 +35,16 @@ a reading's height is above the ellipsoid (GPS_RAW_INT's ``alt_ellipsoid``).
 """
 
 import math
-import re
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from uuvtwin.live.formats.binary import Bad, BinaryDecoder, Good, Outcome
-from uuvtwin.live.reading import Reading, Sensor
+from uuvtwin.live.formats import mavlink_scan as scan
+from uuvtwin.live.reading import MAX_PROBLEMS, Counters, Reading, Sensor
 
 G = 9.80665
 """m/s², standard gravity."""
@@ -55,191 +60,362 @@ GPS_EPOCH = 315_964_800
 """s, 1980-01-06T00:00:00Z, the start of GPS week 0."""
 GPS_LEAP_SECONDS = 18
 """GPS - UTC since 2017-01-01."""
-UNIX_US = 1e15
+UNIX_US_INT = 10**15
 """A time_usec above this (2001-09) is since the Unix epoch, not since boot."""
-
-_V2 = mavlink.PROTOCOL_MARKER_V2
-_SIGNED = mavlink.MAVLINK_IFLAG_SIGNED
-_NOT_VEHICLE = {mavlink.MAV_TYPE_GCS}
+DEG = math.pi / 180.0
+"""rad a degree, as ``math.radians`` multiplies"""
 
 
-def _heading(angle: float) -> float:
-    """0 <= heading < 2 pi: a tiny negative angle modulo 2 pi rounds to 2 pi itself."""
-    heading = angle % (2 * math.pi)
-    return 0.0 if heading == 2 * math.pi else heading
+class Decoder:
+    """MAVLink bytes in, in any chunks; readings out, as :class:`Reading` objects
+    (:meth:`feed`) or as columns, one :class:`Columns` a message kind (:meth:`decode`: a
+    log's millions of messages never become objects one by one)."""
 
-
-def _from_cdeg(cdeg: int) -> float:
-    """0 .. 2 pi from centidegrees, where 36000 (GPS_INPUT's north) is 0 too."""
-    return (cdeg % 36_000) * CDEG
-
-
-def _geodetic(lat: int, lon: int) -> dict[str, float]:
-    return {} if lat == lon == 0 else {"latitude": lat * DEG_E7, "longitude": lon * DEG_E7}
-
-
-class Decoder(BinaryDecoder):
     format = "mavlink"
 
     def __init__(
         self, water_density: float = WATER_DENSITY, surface_pressure: float = SURFACE_PRESSURE
     ) -> None:
-        super().__init__(re.compile(b"[\xfd\xfe]"), 1)
         self.water_density = water_density
         self.surface_pressure = surface_pressure
-        self._mav = mavlink.MAVLink(None)
+        self.counters = Counters()
+        self._pending = b""
+        self._start = 0
+        """Stream offset of ``_pending[0]``."""
+        self._quiet = 0
+        """Stream offset up to which a bad frame's claim runs: no second count there."""
         self._boot: float | None = None
         """UTC of the autopilot's boot (s since the Unix epoch), once SYSTEM_TIME said it."""
         self._fine_heading = False
         """ATTITUDE or AHRS2 has given a heading: VFR_HUD's whole degrees are then left out,
         or the newest of the two would make the compass jump by up to half a degree."""
-        self._read_message: dict[str, Callable[[Any], Reading | None]] = {
-            "HEARTBEAT": self._heartbeat,
-            "ATTITUDE": self._attitude,
-            "AHRS2": self._ahrs2,
-            "GLOBAL_POSITION_INT": self._global_position,
-            "LOCAL_POSITION_NED": self._local_position,
-            "VFR_HUD": self._vfr_hud,
-            "SCALED_PRESSURE": self._pressure,
-            "SCALED_PRESSURE2": self._pressure,
-            "SCALED_PRESSURE3": self._pressure,
-            "GPS_RAW_INT": self._gps_raw,
-            "GPS_INPUT": self._gps_input,
-            "SYSTEM_TIME": self._system_time,
+        self._read_message: dict[int, tuple[np.dtype[Any], Callable[[_Rows], Columns | None]]]
+        self._read_message = {
+            getattr(mavlink, f"MAVLINK_MSG_ID_{kind}"): (scan.layout(kind), read)
+            for kind, read in (
+                ("HEARTBEAT", self._heartbeat),
+                ("ATTITUDE", self._attitude),
+                ("AHRS2", self._ahrs2),
+                ("GLOBAL_POSITION_INT", self._global_position),
+                ("LOCAL_POSITION_NED", self._local_position),
+                ("VFR_HUD", self._vfr_hud),
+                ("SCALED_PRESSURE", self._pressure),
+                ("SCALED_PRESSURE2", self._pressure),
+                ("SCALED_PRESSURE3", self._pressure),
+                ("GPS_RAW_INT", self._gps_raw),
+                ("GPS_INPUT", self._gps_input),
+            )
         }
 
-    def _read(self, buf: bytearray, at: int) -> Outcome:
-        if len(buf) - at < 3:
-            return None
-        length = buf[at + 1]
-        if buf[at] == _V2:
-            flags = buf[at + 2]
-            if flags & ~_SIGNED:
-                return Bad(False, f"MAVLink 2 incompat_flags 0x{flags:02x}")
-            size = mavlink.HEADER_LEN_V2 + length + 2
-            size += mavlink.MAVLINK_SIGNATURE_BLOCK_LEN if flags & _SIGNED else 0
-        else:
-            size = mavlink.HEADER_LEN_V1 + length + 2
-        if len(buf) - at < size:
-            return None
-        try:
-            msg = self._mav.decode(buf[at : at + size])
-        # pymavlink's own error is MAVError; anything else it raises on hostile bytes is
-        # still bad input, and a decoder never raises
-        except Exception as error:
-            what = str(getattr(error, "message", error))
-            return Bad(what.startswith("invalid MAVLink CRC"), what, size)
-        if isinstance(msg, mavlink.MAVLink_unknown):
-            return Bad(False, f"{msg.get_type()}: not in the dialect, CRC not checkable", size)
-        kind = msg.get_type()
-        read = self._read_message.get(kind)
-        reading = None if read is None else read(msg)
-        return Good(size, kind, [] if reading is None else [reading])
+    @property
+    def pending(self) -> int:
+        """Bytes held for a frame not yet complete."""
+        return len(self._pending)
 
-    def _since_boot(self, ms: int) -> float | None:
-        return None if self._boot is None else self._boot + ms / 1e3
+    def feed(self, data: bytes) -> list[Reading]:
+        return readings(self.decode(data))
 
-    def _fused(self, msg: Any, values: dict[str, float]) -> Reading:
-        return Reading(msg.get_type(), "ins", True, values, self._since_boot(msg.time_boot_ms))
+    def decode(self, data: bytes) -> list["Columns"]:
+        """The readings of ``data`` (and of what an earlier call held back), by kind."""
+        counters = self.counters
+        counters.bytes += len(data)
+        held = self._pending + bytes(data)
+        buf = np.frombuffer(held, dtype=np.uint8)
+        room = max(0, MAX_PROBLEMS - len(counters.problems))
+        found = scan.scan(buf, self._start, self._quiet, room)
+        counters.checksum_errors += found.checksum_errors
+        counters.framing_errors += found.framing_errors
+        counters.skipped += found.skipped
+        for at, (kind, a, b, c) in zip(
+            found.problem_at.tolist(), found.problem.tolist(), strict=True
+        ):
+            counters.problem(self._start + at, scan.describe(kind, a, b, c))
+        out: list[Columns] = []
+        if len(found.msgid):
+            groups = self._count(found.msgid)
+            system_time = groups.get(mavlink.MAVLINK_MSG_ID_SYSTEM_TIME)
+            boots = _boots(buf, found.at, system_time)
+            fine = [
+                groups[i][0]
+                for i in (mavlink.MAVLINK_MSG_ID_ATTITUDE, mavlink.MAVLINK_MSG_ID_AHRS2)
+                if i in groups
+            ]
+            first_fine = min(fine) if fine else len(found.msgid)
+            for msgid, order in groups.items():
+                if msgid not in self._read_message:
+                    continue
+                dtype, read = self._read_message[msgid]
+                at = found.at[order]
+                msg = scan.payloads(buf, at, dtype)
+                rows = _Rows(scan.NAMES[msgid], msg, order, at + self._start, boots, first_fine)
+                columns = read(rows)
+                if columns is not None and len(columns.order):
+                    out.append(columns)
+            if boots[0].size:
+                self._boot = float(boots[1][-1])
+            self._fine_heading = self._fine_heading or bool(fine)
+        self._pending = held[found.consumed :]
+        self._start += found.consumed
+        self._quiet = found.quiet
+        return out
 
-    def _heartbeat(self, msg: Any) -> Reading | None:
-        if msg.type in _NOT_VEHICLE or msg.autopilot == mavlink.MAV_AUTOPILOT_INVALID:
-            return None
-        return Reading("HEARTBEAT", "ins", False, {"mav_type": float(msg.type)})
+    def _count(self, msgid: np.ndarray) -> dict[int, np.ndarray]:
+        """The frames counted by kind; per message id (in the order the ids first came), the
+        numbers of its frames."""
+        ids, first, counts = np.unique(msgid, return_index=True, return_counts=True)
+        by_id = np.argsort(msgid, kind="stable")
+        bounds = np.concatenate(([0], np.cumsum(counts)))
+        kinds = self.counters.kinds
+        groups = {}
+        for i in np.argsort(first).tolist():
+            name = scan.NAMES[int(ids[i])]
+            kinds[name] = kinds.get(name, 0) + int(counts[i])
+            groups[int(ids[i])] = by_id[bounds[i] : bounds[i + 1]]
+        self.counters.messages += len(msgid)
+        return groups
 
-    def _system_time(self, msg: Any) -> None:
-        if msg.time_unix_usec > 0:
-            self._boot = msg.time_unix_usec / 1e6 - msg.time_boot_ms / 1e3
+    def _boot_at(self, rows: "_Rows") -> np.ndarray:
+        """Per row: the boot's UTC as the SYSTEM_TIME before it said it (NaN: none yet)."""
+        numbers, boots = rows.boots
+        k = np.searchsorted(numbers, rows.order) - 1
+        prior = math.nan if self._boot is None else self._boot
+        return np.where(k >= 0, boots[np.maximum(k, 0)] if boots.size else prior, prior)
 
-    def _attitude(self, msg: Any) -> Reading:
-        self._fine_heading = True
-        return self._fused(
-            msg,
-            {
-                "roll": msg.roll,
-                "pitch": msg.pitch,
-                "heading": _heading(msg.yaw),
-                "p": msg.rollspeed,
-                "q": msg.pitchspeed,
-                "r": msg.yawspeed,
-            },
+    def _since_boot(self, rows: "_Rows", ms: np.ndarray) -> np.ndarray:
+        return self._boot_at(rows) + ms.astype(np.float64) / 1e3
+
+    def _time_us(self, rows: "_Rows", us: np.ndarray) -> np.ndarray:
+        since = self._boot_at(rows) + us.astype(np.float64) / 1e6
+        return np.where(us > UNIX_US_INT, us.astype(np.float64) / 1e6, since)
+
+    def _heartbeat(self, rows: "_Rows") -> "Columns | None":
+        msg = rows.msg
+        vehicle = (msg["type"] != mavlink.MAV_TYPE_GCS) & (
+            msg["autopilot"] != mavlink.MAV_AUTOPILOT_INVALID
         )
+        kept = rows.where(vehicle)
+        values = {"mav_type": kept.msg["type"].astype(np.float64)}
+        return kept.columns("ins", False, values)
 
-    def _ahrs2(self, msg: Any) -> Reading:
-        self._fine_heading = True
-        values = {"roll": msg.roll, "pitch": msg.pitch, "heading": _heading(msg.yaw)}
-        return Reading("AHRS2", "ins", True, values | _geodetic(msg.lat, msg.lng))
-
-    def _global_position(self, msg: Any) -> Reading:
-        values = _geodetic(msg.lat, msg.lon) | {
-            "depth": -msg.relative_alt / 1e3,
-            "vn": msg.vx / 100,
-            "ve": msg.vy / 100,
-            "vd": msg.vz / 100,
+    def _attitude(self, rows: "_Rows") -> "Columns":
+        m = rows.msg
+        values = {
+            "roll": _f64(m["roll"]),
+            "pitch": _f64(m["pitch"]),
+            "heading": _heading_of(_f64(m["yaw"])),
+            "p": _f64(m["rollspeed"]),
+            "q": _f64(m["pitchspeed"]),
+            "r": _f64(m["yawspeed"]),
         }
-        if msg.hdg != UNKNOWN_U16:
-            values["heading"] = _from_cdeg(msg.hdg)
-        return self._fused(msg, values)
+        return rows.columns("ins", True, values, time=self._since_boot(rows, m["time_boot_ms"]))
 
-    def _local_position(self, msg: Any) -> Reading:
-        return self._fused(
-            msg,
-            {
-                "north": msg.x,
-                "east": msg.y,
-                "down": msg.z,
-                "vn": msg.vx,
-                "ve": msg.vy,
-                "vd": msg.vz,
-            },
-        )
+    def _ahrs2(self, rows: "_Rows") -> "Columns":
+        m = rows.msg
+        values = {"roll": _f64(m["roll"]), "pitch": _f64(m["pitch"])}
+        values["heading"] = _heading_of(_f64(m["yaw"]))
+        present = _geodetic(values, m["lat"], m["lng"])
+        return rows.columns("ins", True, values, present)
 
-    def _vfr_hud(self, msg: Any) -> Reading:
-        values = {"speed": msg.groundspeed, "vd": -msg.climb}
-        if not self._fine_heading:
-            values["heading"] = _heading(math.radians(msg.heading))
-        return Reading("VFR_HUD", "ins", True, values)
+    def _global_position(self, rows: "_Rows") -> "Columns":
+        m = rows.msg
+        values = {
+            "depth": -_f64(m["relative_alt"]) / 1e3,
+            "vn": _f64(m["vx"]) / 100,
+            "ve": _f64(m["vy"]) / 100,
+            "vd": _f64(m["vz"]) / 100,
+            "heading": _from_cdeg_of(m["hdg"]),
+        }
+        present = _geodetic(values, m["lat"], m["lon"])
+        present["heading"] = m["hdg"] != UNKNOWN_U16
+        time = self._since_boot(rows, m["time_boot_ms"])
+        return rows.columns("ins", True, values, present, time)
 
-    def _pressure(self, msg: Any) -> Reading:
-        pressure = msg.press_abs * 100
-        values = {"pressure": pressure, "temperature": msg.temperature / 100}
-        if msg.get_type() != "SCALED_PRESSURE":
+    def _local_position(self, rows: "_Rows") -> "Columns":
+        m = rows.msg
+        names = {"north": "x", "east": "y", "down": "z", "vn": "vx", "ve": "vy", "vd": "vz"}
+        values = {ours: _f64(m[theirs]) for ours, theirs in names.items()}
+        return rows.columns("ins", True, values, time=self._since_boot(rows, m["time_boot_ms"]))
+
+    def _vfr_hud(self, rows: "_Rows") -> "Columns":
+        m = rows.msg
+        values = {"speed": _f64(m["groundspeed"]), "vd": -_f64(m["climb"])}
+        values["heading"] = _heading_of(_f64(m["heading"]) * DEG)
+        coarse = np.full(len(m), not self._fine_heading) & (rows.order < rows.first_fine)
+        return rows.columns("ins", True, values, {"heading": coarse})
+
+    def _pressure(self, rows: "_Rows") -> "Columns":
+        m = rows.msg
+        pressure = _f64(m["press_abs"]) * 100
+        values = {"pressure": pressure, "temperature": _f64(m["temperature"]) / 100}
+        if rows.kind != "SCALED_PRESSURE":
             values["depth"] = (pressure - self.surface_pressure) / (self.water_density * G)
-        return Reading(msg.get_type(), "depth", False, values, self._since_boot(msg.time_boot_ms))
+        time = self._since_boot(rows, m["time_boot_ms"])
+        return rows.columns("depth", False, values, time=time)
 
-    def _time_us(self, us: int) -> float | None:
-        if us > UNIX_US:
-            return us / 1e6
-        return None if self._boot is None else self._boot + us / 1e6
+    def _gps_raw(self, rows: "_Rows") -> "Columns":
+        m = rows.msg
+        values = {
+            "height": _f64(m["alt_ellipsoid"]) / 1e3,
+            "speed": _f64(m["vel"]) / 100,
+            "course": _from_cdeg_of(m["cog"]),
+        }
+        present = _geodetic(values, m["lat"], m["lon"])
+        present["height"] = m["alt_ellipsoid"] != 0
+        present["speed"] = m["vel"] != UNKNOWN_U16
+        present["course"] = m["cog"] != UNKNOWN_U16
+        valid = m["fix_type"] >= mavlink.GPS_FIX_TYPE_2D_FIX
+        time = self._time_us(rows, m["time_usec"])
+        return rows.columns("gps", False, values, present, time, valid)
 
-    def _gps_raw(self, msg: Any) -> Reading:
-        values = _geodetic(msg.lat, msg.lon)
-        if msg.alt_ellipsoid:
-            values["height"] = msg.alt_ellipsoid / 1e3
-        if msg.vel != UNKNOWN_U16:
-            values["speed"] = msg.vel / 100
-        if msg.cog != UNKNOWN_U16:
-            values["course"] = _from_cdeg(msg.cog)
-        valid = msg.fix_type >= mavlink.GPS_FIX_TYPE_2D_FIX
-        return Reading(
-            "GPS_RAW_INT", "gps", False, values, self._time_us(msg.time_usec), valid=valid
+    def _gps_input(self, rows: "_Rows") -> "Columns":
+        m = rows.msg
+        values = {"vn": _f64(m["vn"]), "ve": _f64(m["ve"]), "vd": _f64(m["vd"])}
+        values["heading"] = _from_cdeg_of(m["yaw"])
+        present = _geodetic(values, m["lat"], m["lon"])
+        horizontal = m["ignore_flags"] & mavlink.GPS_INPUT_IGNORE_FLAG_VEL_HORIZ == 0
+        present |= {"vn": horizontal, "ve": horizontal}
+        present["vd"] = m["ignore_flags"] & mavlink.GPS_INPUT_IGNORE_FLAG_VEL_VERT == 0
+        present["heading"] = m["yaw"] != 0  # 0: not known; 36000: north
+        week = m["time_week"].astype(np.int64)
+        week_s = week * 604_800 + _f64(m["time_week_ms"]) / 1e3
+        time = np.where(
+            week != 0, GPS_EPOCH + week_s - GPS_LEAP_SECONDS, self._time_us(rows, m["time_usec"])
+        )
+        valid = m["fix_type"] >= mavlink.GPS_FIX_TYPE_2D_FIX
+        return rows.columns("gps", False, values, present, time, valid)
+
+
+@dataclass(slots=True)
+class Columns:
+    """The readings of one message kind in one :meth:`Decoder.decode`, a row each."""
+
+    kind: str
+    sensor: Sensor
+    fused: bool
+    order: np.ndarray
+    """int, each row's frame number among the call's frames: the stream's order"""
+    offset: np.ndarray
+    """int64, each row's frame's first byte in the stream"""
+    values: dict[str, np.ndarray]
+    """float64 columns"""
+    present: dict[str, np.ndarray]
+    """bool, for a value that some rows do not have"""
+    time: np.ndarray | None
+    """float64, s since the Unix epoch; NaN: none (None: no row has one)"""
+    valid: np.ndarray | None
+    """bool (None: every row is valid)"""
+
+    def readings(self) -> list[Reading]:
+        names = list(self.values)
+        columns = [self.values[n].tolist() for n in names]
+        n = len(self.order)
+        if self.present:
+            masks = [self.present[k].tolist() if k in self.present else None for k in names]
+            values = [
+                {
+                    k: col[i]
+                    for k, col, mask in zip(names, columns, masks, strict=True)
+                    if mask is None or mask[i]
+                }
+                for i in range(n)
+            ]
+        else:
+            values = [dict(zip(names, row, strict=True)) for row in zip(*columns, strict=True)]
+        times = (
+            [None] * n if self.time is None else [None if t != t else t for t in self.time.tolist()]
+        )
+        valid = [True] * n if self.valid is None else self.valid.tolist()
+        kind, sensor, fused = self.kind, self.sensor, self.fused
+        return [
+            Reading(kind, sensor, fused, v, t, None, ok, at)
+            for v, t, ok, at in zip(values, times, valid, self.offset.tolist(), strict=True)
+        ]
+
+
+def readings(batch: list[Columns]) -> list[Reading]:
+    """A batch's readings as objects, in the stream's order."""
+    if len(batch) == 1:
+        return batch[0].readings()
+    made = [r for columns in batch for r in columns.readings()]
+    order: Any = (
+        np.argsort(np.concatenate([c.order for c in batch]), kind="stable") if batch else []
+    )
+    return [made[i] for i in order]
+
+
+@dataclass(slots=True)
+class _Rows:
+    """One message kind's frames of a :meth:`Decoder.decode`."""
+
+    kind: str
+    msg: np.ndarray
+    """the payloads, a row each, fields by pymavlink's names"""
+    order: np.ndarray
+    offset: np.ndarray
+    boots: tuple[np.ndarray, np.ndarray]
+    first_fine: int
+    """frame number of the call's first ATTITUDE or AHRS2"""
+
+    def where(self, keep: np.ndarray) -> "_Rows":
+        return _Rows(
+            self.kind,
+            self.msg[keep],
+            self.order[keep],
+            self.offset[keep],
+            self.boots,
+            self.first_fine,
         )
 
-    def _gps_input(self, msg: Any) -> Reading:
-        values = _geodetic(msg.lat, msg.lon)
-        if not msg.ignore_flags & mavlink.GPS_INPUT_IGNORE_FLAG_VEL_HORIZ:
-            values |= {"vn": msg.vn, "ve": msg.ve}
-        if not msg.ignore_flags & mavlink.GPS_INPUT_IGNORE_FLAG_VEL_VERT:
-            values["vd"] = msg.vd
-        if msg.yaw:  # 0: not known; 36000: north
-            values["heading"] = _from_cdeg(msg.yaw)
-        if msg.time_week:
-            week_s = msg.time_week * 604_800 + msg.time_week_ms / 1e3
-            when: float | None = GPS_EPOCH + week_s - GPS_LEAP_SECONDS
-        else:
-            when = self._time_us(msg.time_usec)
-        valid = msg.fix_type >= mavlink.GPS_FIX_TYPE_2D_FIX
-        return Reading("GPS_INPUT", "gps", False, values, when, valid=valid)
+    def columns(
+        self,
+        sensor: Sensor,
+        fused: bool,
+        values: dict[str, np.ndarray],
+        present: dict[str, np.ndarray] | None = None,
+        time: np.ndarray | None = None,
+        valid: np.ndarray | None = None,
+    ) -> Columns:
+        return Columns(
+            self.kind, sensor, fused, self.order, self.offset, values, present or {}, time, valid
+        )
+
+
+def _boots(
+    buf: np.ndarray, at: np.ndarray, rows: np.ndarray | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """(frame numbers, boot times) of the SYSTEM_TIMEs that tie the boot clock to UTC."""
+    if rows is None:
+        return np.empty(0, dtype=np.int64), np.empty(0)
+    msg = scan.payloads(buf, at[rows], scan.layout("SYSTEM_TIME"))
+    said = msg["time_unix_usec"] > 0
+    unix = msg["time_unix_usec"][said].astype(np.float64)
+    return rows[said], unix / 1e6 - msg["time_boot_ms"][said].astype(np.float64) / 1e3
+
+
+def _f64(column: np.ndarray) -> np.ndarray:
+    return column.astype(np.float64)
+
+
+def _heading_of(angle: np.ndarray) -> np.ndarray:
+    """0 <= heading < 2 pi: a tiny negative angle modulo 2 pi rounds to 2 pi itself."""
+    heading = np.mod(angle, 2 * math.pi)
+    heading[heading == 2 * math.pi] = 0.0
+    return heading
+
+
+def _from_cdeg_of(cdeg: np.ndarray) -> np.ndarray:
+    """0 .. 2 pi from centidegrees, where 36000 (GPS_INPUT's north) is 0 too."""
+    return (cdeg.astype(np.int64) % 36_000) * CDEG
+
+
+def _geodetic(
+    values: dict[str, np.ndarray], lat: np.ndarray, lon: np.ndarray
+) -> dict[str, np.ndarray]:
+    """Latitude and longitude into ``values``; their presence (lat = lon = 0: none)."""
+    values["latitude"] = _f64(lat) * DEG_E7
+    values["longitude"] = _f64(lon) * DEG_E7
+    known = (lat != 0) | (lon != 0)
+    return {"latitude": known, "longitude": known}
 
 
 def _deg_e7(angle: float) -> int:
