@@ -47,11 +47,23 @@ def test_a_flood_of_one_message_is_cut_and_counted(
     now = [1000.0]
     monkeypatch.setattr(logs.time, "monotonic", lambda: now[0])
     log = logging.getLogger("asyncio")
-    for _ in range(5000):
+
+    def accept_failed() -> None:  # one place in the code, as asyncio's
         log.error("socket.accept() out of system resource")
+
+    for _ in range(5000):
+        accept_failed()
     log.error("another message")
     assert len(lines(captured)) == logs.BURST + 1
     now[0] += logs.WINDOW
-    log.error("socket.accept() out of system resource")
+    accept_failed()
     last = lines(captured)[-1]
     assert f"and {5000 - logs.BURST} more like it" in str(last["message"])
+
+
+def test_a_flood_from_one_place_is_cut_whatever_its_text(captured: io.StringIO) -> None:
+    # asyncio formats each message itself: thousands of lines, none alike, from one call
+    log = logging.getLogger("asyncio")
+    for i in range(5000):
+        log.error(f"Exception in callback <TimerHandle when={i}.5>")
+    assert len(lines(captured)) == logs.BURST

@@ -5,6 +5,7 @@ that user's browser would (issue 9): each hole found has its test here, against 
 
 import asyncio
 import base64
+import contextlib
 import http.client
 import json
 import os
@@ -443,27 +444,38 @@ def test_a_client_that_pings_and_never_reads_is_cut_off(server: Server) -> None:
     assert server.get("/api/health")["status"] in ("ok", "degraded")
 
 
-def test_running_out_of_descriptors_is_survived_quietly(tmp_path: Path) -> None:
-    s = Server(tmp_path, "--no-demo")
+def test_a_flood_of_idle_connections_neither_runs_out_of_descriptors_nor_keeps_others_out(
+    tmp_path: Path,
+) -> None:
+    s = Server(tmp_path, "--no-demo", "--max-connections", "100")
     held: list[socket.socket] = []
+    log = Path(s.log.name)
+    logged = log.stat().st_size
     try:
+        # a machine with few descriptors: 400 connections would run it out at 256
         resource.prlimit(s.process.pid, resource.RLIMIT_NOFILE, (256, 256))
         soft, hard = resource.getrlimit(resource.RLIMIT_NOFILE)
         resource.setrlimit(resource.RLIMIT_NOFILE, (max(soft, min(hard, 4096)), hard))
-        log = Path(s.log.name)
-        logged = log.stat().st_size
-        # past its 256 descriptors the server cannot accept: the rest wait in the backlog
         held = [socket.create_connection(("127.0.0.1", s.port)) for _ in range(400)]
-        time.sleep(5.0)
-        # the idle ones are let go after the head timeout, and it serves again
+        # each new connection makes room: the oldest idle ones go, not the newcomer (which
+        # would otherwise wait for the head timeout of those before it, 256 at a time)
         assert s.get("/api/health")["status"] in ("ok", "degraded")
-        grown = log.stat().st_size - logged
-        print(f"log grew {grown} bytes")
-        assert grown < 256 * 1024
+        closed = 0
+        for sock in held:
+            sock.settimeout(0.01)
+            with contextlib.suppress(TimeoutError):
+                closed += sock.recv(1) == b""
+        assert closed >= 280, closed  # 300 past the limit of 100
     finally:
         for sock in held:
             sock.close()
         s.stop()
+    # asyncio may still run out for a moment (it accepts a burst before any connection is
+    # made) and logs each failed accept, then every retry it scheduled as it shuts down:
+    # twenty lines from one place per ten seconds
+    grown = len(log.read_text()) - logged
+    print(f"{closed} idle connections let go; the log grew {grown} bytes")
+    assert grown < 64 * 1024
 
 
 def test_idle_and_slow_connections_are_closed(server: Server) -> None:

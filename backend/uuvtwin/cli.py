@@ -5,6 +5,7 @@ export`` writes the protocol's JSON Schema and TypeScript types."""
 import argparse
 import contextlib
 import json
+import logging
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -138,7 +139,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
     from uuvtwin.session.manager import Settings
 
     configure_logging()
-    _raise_descriptor_limit()
+    descriptors = _raise_descriptor_limit()
     # the defaults keep everything in the repository's recordings/ folder
     data = Path(args.data) if args.data else REPO / "recordings"
     if args.recordings:
@@ -185,7 +186,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
         ws=BoundedWebSocketProtocol,
         ws_ping_interval=20.0,
         ws_max_size=64 * 1024,  # a client's messages are a few hundred bytes
-        limit_concurrency=args.max_connections,
+        limit_concurrency=_connection_limit(args.max_connections, descriptors, args.max_sessions),
         timeout_keep_alive=5,
     )
     return 0
@@ -200,14 +201,27 @@ def _quota(text: str) -> tuple[str, "Quota"]:
     return name, Quota.parse(value)
 
 
-def _raise_descriptor_limit() -> None:
+def _raise_descriptor_limit() -> int:
     """Every connection is a descriptor: take the hard limit, so a flood of connections
-    meets --max-connections (503s) before the process runs out."""
+    meets --max-connections before the process runs out. The descriptors it may open."""
     import resource
 
     soft, hard = resource.getrlimit(resource.RLIMIT_NOFILE)
     if soft < hard:
         resource.setrlimit(resource.RLIMIT_NOFILE, (hard, hard))
+    return 2**31 if hard == resource.RLIM_INFINITY else hard
+
+
+def _connection_limit(wanted: int, descriptors: int, sessions: int) -> int:
+    """--max-connections, lowered to leave descriptors for every session's recording and
+    the server's own files (128) when the process may not open that many."""
+    room = max(1, descriptors - sessions - 128)
+    if wanted > room:
+        logging.getLogger("uuvtwin").warning(
+            "--max-connections lowered to what the descriptor limit leaves",
+            extra={"max_connections": room, "descriptors": descriptors},
+        )
+    return min(wanted, room)
 
 
 def cmd_emit(args: argparse.Namespace) -> int:

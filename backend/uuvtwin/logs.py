@@ -1,9 +1,9 @@
 """Structured logs: one JSON object per line on stderr, with whatever ``extra`` a call gave.
 
 No token reaches a log: share links' tokens in paths, ``token=`` in query strings and any
-field named like a token are redacted. A message repeated faster than :data:`BURST` per
-:data:`WINDOW` seconds (a server out of descriptors logs each failed accept) is dropped, and
-the count dropped is said once the window ends.
+field named like a token are redacted. A line logged from one place faster than
+:data:`BURST` per :data:`WINDOW` seconds (a server out of descriptors logs each failed
+accept) is dropped, and the count dropped is said once the window ends.
 """
 
 import json
@@ -47,14 +47,16 @@ class JsonFormatter(logging.Formatter):
 
 
 class RateLimit(logging.Filter):
-    """At most :data:`BURST` records of one message (its template) per window."""
+    """At most :data:`BURST` records from one place in the code per window: by the call that
+    logs, not by its text, since asyncio formats its messages itself (a server out of
+    descriptors logs thousands of "Exception in callback <handle when=...>", each unique)."""
 
     def __init__(self) -> None:
         super().__init__()
-        self._seen: dict[tuple[str, object], tuple[float, int]] = {}
+        self._seen: dict[tuple[str, str, int], tuple[float, int]] = {}
 
     def filter(self, record: logging.LogRecord) -> bool:
-        key = (record.name, record.msg)
+        key = (record.name, record.pathname, record.lineno)
         now = time.monotonic()
         start, count = self._seen.get(key, (now, 0))
         if now - start >= WINDOW:
