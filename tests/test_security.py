@@ -99,6 +99,15 @@ def test_a_seabed_is_named_from_the_operators_folder(server: Server, seabeds: Pa
     assert str(seabeds) not in answer["detail"]
 
 
+def test_no_error_names_a_server_path(server: Server) -> None:
+    c = _create(server, seed=36, public=True)[1]
+    name = f"{c['session']['id']}.mcap"
+    ref = {"name": name, "token": None}
+    status, answer = server.request("POST", "/api/compare", {"a": ref, "b": ref})
+    assert status == 422 and name in answer["detail"], answer  # still being written
+    assert str(server.data) not in answer["detail"]
+
+
 # --- 2. private sessions are private, and so is what is made from them ------------------------
 
 

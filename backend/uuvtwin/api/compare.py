@@ -22,7 +22,9 @@ def comparison(manager: Manager, req: CompareRequest) -> Comparison:
     try:
         result = compare(a, b, req.by, req.offset)
     except ValueError as exc:
-        raise SessionError("cannot_compare", str(exc), 422) from None
+        # the recordings by their names: a server path never reaches a caller
+        detail = str(exc).replace(str(a), req.a.name).replace(str(b), req.b.name)
+        raise SessionError("cannot_compare", detail, 422) from None
     series: dict[str, Any] = result["series"]
     n = len(series["x"])
     keep = np.unique(np.linspace(0, max(n - 1, 0), min(n, POINTS)).round().astype(int))
