@@ -6,8 +6,8 @@ completes a request's headers: two thousand of those hold as many descriptors fo
 protocol gives every connection :data:`HEADER_TIMEOUT` seconds, from its opening or from its
 last response, to complete the next request's headers. And at the connection limit a new
 connection makes room: the oldest that is waiting for a request head goes, so that a flood
-of idle connections neither keeps others out until they time out nor runs the process out of
-descriptors (where asyncio stops accepting and logs each failed accept).
+of idle connections does not keep others out until it times out (uvicorn answers every
+request past the limit with a 503), nor holds more descriptors than the limit but for a moment.
 
 uvicorn's WebSocket answers each ping at once, whether or not the client reads: a client
 that sends pings and reads nothing grows the server's write buffer by a pong a ping, as fast
