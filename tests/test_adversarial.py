@@ -3,7 +3,9 @@ simulation (overrides of any setting, with any JSON value), never give a 5xx, an
 server's resident memory stays under :data:`RSS_BOUND` while they run.
 
 schemathesis generates requests for every route from the OpenAPI spec; the overrides come
-from the project's own strategy, which knows the scenario's every setting by its dotted path.
+from the project's own strategy, which knows the scenario's every setting by its dotted path:
+any JSON value at any of them, or the preset's own numbers scaled (which mostly pass
+validation and start a flight).
 """
 
 import json
@@ -51,7 +53,25 @@ values = st.recursive(
     ),
     max_leaves=8,
 )
-overrides = st.dictionaries(st.sampled_from(PATHS) | st.text(max_size=20), values, max_size=4)
+arbitrary = st.dictionaries(st.sampled_from(PATHS) | st.text(max_size=20), values, max_size=4)
+
+
+def setting(path: str) -> Any:
+    node: Any = preset("docking").model_dump(mode="json")
+    for key in path.split("."):
+        node = node[key]
+    return node
+
+
+NUMBERS = {
+    p: v for p in PATHS if isinstance(v := setting(p), int | float) and not isinstance(v, bool)
+}
+FACTORS = (0.0, -1.0, 0.5, 2.0, 10.0, 1e3)
+# the preset's own numbers scaled: most of these pass validation and reach the simulation
+nearby = st.dictionaries(
+    st.sampled_from(sorted(NUMBERS)), st.sampled_from(FACTORS), min_size=1, max_size=3
+).map(lambda scaled: {p: NUMBERS[p] * f for p, f in scaled.items()})
+overrides = arbitrary | nearby
 
 
 @pytest.fixture(scope="module")
@@ -70,8 +90,16 @@ def server(tmp_path_factory: pytest.TempPathFactory) -> Any:
     s.stop()
 
 
+PEAK = [0]
+"""bytes: the largest resident memory seen, said at the end."""
+CREATED = [0]
+"""generated scenarios that passed validation and started"""
+
+
 def rss(server: Server) -> int:
-    return int(psutil.Process(server.process.pid).memory_info().rss)
+    now = int(psutil.Process(server.process.pid).memory_info().rss)
+    PEAK[0] = max(PEAK[0], now)
+    return now
 
 
 @given(changes=overrides, seed=st.integers(min_value=-1, max_value=2**33))
@@ -90,6 +118,7 @@ def test_any_override_gives_a_clear_answer_never_a_5xx(
     assert status < 500, (changes, answer)
     assert status in (201, 422, 429), (status, answer)
     if status == 201:
+        CREATED[0] += 1
         path = f"/api/sessions/{answer['session']['id']}"
         assert server.request("DELETE", path, token=answer["owner_token"])[0] == 204
     else:
@@ -128,3 +157,7 @@ def test_the_server_still_serves_after_the_attack(server: Server, tmp_path: Path
     else:
         assert status == 201 and answer["session"]["state"] in ("starting", "running")
     assert rss(server) < RSS_BOUND
+    print(
+        f"{CREATED[0]} generated scenarios started; peak RSS {PEAK[0] / 2**20:.0f} MiB "
+        f"(bound {RSS_BOUND / 2**20:.0f} MiB)"
+    )
