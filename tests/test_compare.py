@@ -40,10 +40,12 @@ def write(
     shift: tuple[float, float, float] = (0.0, 0.0, 0.0),
     turn: float = 0.0,
     origin: Origin = ORIGIN,
+    attitude_only: bool = False,
 ) -> Path:
     """The run: still for ``delay`` s, then A's straight line, moved by ``shift`` (NED, m)
     and turned by ``turn`` (rad); frames in the NED of ``origin``, latitude/longitude
-    always of A's origin's frame (the earth is one)."""
+    always of A's origin's frame (the earth is one). ``attitude_only``: frames of a vehicle
+    that knows its attitude and depth only (no pose, no latitude/longitude)."""
     hello = make_hello().model_copy(
         update={
             "frame_rate": RATE,
@@ -72,6 +74,16 @@ def write(
                     "distance_to_dock": float(np.linalg.norm(DOCK - (p - np.array(shift)))),
                 }
             )
+            if attitude_only:
+                frame = frame.model_copy(
+                    update={
+                        "truth": None,
+                        "estimate": None,
+                        "latitude": None,
+                        "longitude": None,
+                        "attitude": (0.0, 0.0, heading),
+                    }
+                )
             rec.write_frame(frame)
     return path
 
@@ -144,6 +156,7 @@ def test_the_api_compares_what_the_tokens_open(tmp_path: Path) -> None:
     (tmp_path / "recordings").mkdir()
     write(tmp_path / "recordings" / "a.mcap")
     write(tmp_path / "recordings" / "late.mcap", delay=3.0)
+    write(tmp_path / "recordings" / "rov.mcap", shift=(0.0, 0.0, 0.4), attitude_only=True)
     # files the operator put in the folder are public: no token needed
     server = Server(tmp_path, "--no-demo")
     try:
@@ -154,7 +167,33 @@ def test_the_api_compares_what_the_tokens_open(tmp_path: Path) -> None:
         assert len(out["series"]["x"]) == out["matched"] == round(DURATION * RATE) + 1
         status, out = server.request("POST", "/api/compare", {**body, "by": "time"})
         assert out["summary"]["horizontal"]["max_abs"] == pytest.approx(SPEED * 3.0, abs=1e-6)
+        # a log without positions: its unknown differences come as nulls
+        rov = {**body, "b": {"name": "rov.mcap"}, "by": "time"}
+        status, out = server.request("POST", "/api/compare", rov)
+        assert status == 200, out
+        assert out["summary"]["depth"]["mean"] == pytest.approx(0.4, abs=1e-9)
+        assert out["summary"]["horizontal"]["mean"] is None
+        assert set(out["series"]["horizontal"]) == {None}
         status, out = server.request("POST", "/api/compare", {**body, "b": {"name": "no.mcap"}})
         assert status == 404 and "no.mcap" in out["detail"]
     finally:
         server.stop()
+
+
+def test_a_log_without_positions_compares_its_depth_and_heading(tmp_path: Path) -> None:
+    """A ROV that knows its attitude and depth only, 0.4 m deeper and turned 7°: depth and
+    heading differ by that, position is unknown and said to be."""
+    a = write(tmp_path / "a.mcap")
+    b = write(
+        tmp_path / "b.mcap", shift=(0.0, 0.0, 0.4), turn=math.radians(7.0), attitude_only=True
+    )
+    result = compare(a, b, "time")
+    s = result["summary"]
+    assert result["matched"] == result["of"] == round(DURATION * RATE) + 1
+    assert s["depth"]["mean"] == pytest.approx(0.4, abs=1e-9)
+    assert s["depth"]["max_abs"] == pytest.approx(0.4, abs=1e-9)
+    assert s["heading"]["mean"] == pytest.approx(7.0, abs=1e-9)
+    for q in ("horizontal", "north", "east"):
+        assert s[q]["mean"] is None, q
+    assert any("no position in b.mcap" in n for n in result["notes"])
+    assert not np.isfinite(result["series"]["horizontal"]).any()

@@ -176,8 +176,8 @@ export interface Comparison {
   of: number;
   summary: Record<string, Difference>;
   notes: Array<string>;
-  /** x and each difference, at most 2000 points (evenly thinned) */
-  series: Record<string, Array<number>>;
+  /** x and each difference, at most 2000 points (evenly thinned); null where unknown (a log without positions has depth and heading differences only) */
+  series: Record<string, Array<number | null>>;
 }
 
 export interface Control {

@@ -2,6 +2,7 @@
 comes with the token that opens it (a field log and a simulation are usually opened by
 different ones), so the request is a body, not a query."""
 
+import math
 from typing import Any
 
 import numpy as np
@@ -28,5 +29,8 @@ def comparison(manager: Manager, req: CompareRequest) -> Comparison:
     series: dict[str, Any] = result["series"]
     n = len(series["x"])
     keep = np.unique(np.linspace(0, max(n - 1, 0), min(n, POINTS)).round().astype(int))
-    thinned = {k: [float(v) for v in np.asarray(s)[keep]] for k, s in series.items()}
+    thinned = {
+        k: [float(v) if math.isfinite(v) else None for v in np.asarray(s)[keep]]
+        for k, s in series.items()
+    }
     return Comparison.model_validate(as_json(result) | {"series": thinned})

@@ -53,19 +53,28 @@ def track(path: Path, origin: Origin | None = None) -> Track:
         own = Origin(o.latitude, o.longitude, o.height)
         for f in rec.frames():
             pose = f.truth or f.estimate
-            if pose is None:
+            if pose is not None:
+                position, heading = pose.position, pose.attitude[2]
+            elif f.attitude is not None or f.depth is not None:
+                # a vehicle that knows its attitude and depth but not where it is (a ROV
+                # with a compass and a pressure sensor): its depth and heading still compare
+                position = (math.nan, math.nan, math.nan)
+                known = f.attitude[2] if f.attitude is not None else None
+                heading = math.nan if known is None else known
+            else:
                 continue
             lat = math.nan if f.latitude is None else f.latitude
             lon = math.nan if f.longitude is None else f.longitude
-            depth = pose.position[2] if f.depth is None else f.depth
+            depth = position[2] if f.depth is None else f.depth
             dist = math.nan if f.distance_to_dock is None else f.distance_to_dock
-            rows.append((f.t, lat, lon, *pose.position, depth, pose.attitude[2], dist))
+            rows.append((f.t, lat, lon, *position, depth, heading, dist))
     if len(rows) < 2:
-        raise ValueError(f"{path.name}: fewer than two frames with a pose")
+        raise ValueError(f"{path.name}: fewer than two frames with a pose, a depth or a heading")
     a = np.array(rows)
     target = origin or own
     ned = a[:, 3:6].copy()
     geo = np.isfinite(a[:, 1]) & np.isfinite(a[:, 2])
+    positioned = geo | np.isfinite(ned[:, 0])
     if geo.any():
         llh = np.column_stack([a[geo, 1], a[geo, 2], np.zeros(int(geo.sum()))])
         ned[geo, :2] = geodetic_to_ned_many(target, llh)[:, :2]
@@ -77,7 +86,7 @@ def track(path: Path, origin: Origin | None = None) -> Track:
         heading=a[:, 7],
         distance=a[:, 8],
         origin=target,
-        local=not bool(geo.all()),
+        local=not bool(geo[positioned].all()),
     )
 
 
@@ -107,8 +116,16 @@ def _at(tr: Track, idx: np.ndarray, x: np.ndarray, xp: np.ndarray) -> dict[str, 
         "east": interp(tr.ned[idx, 1]),
         "depth": interp(tr.depth[idx]),
         # unwrapped: between 359° and 1° lies 0°, not 180°
-        "heading": interp(np.unwrap(tr.heading[idx])),
+        "heading": interp(_unwrap(tr.heading[idx])),
     }
+
+
+def _unwrap(heading: np.ndarray) -> np.ndarray:
+    """np.unwrap over the known headings (one NaN would make every later one NaN)."""
+    out = heading.copy()
+    known = np.isfinite(out)
+    out[known] = np.unwrap(out[known])
+    return out
 
 
 def compare(a_path: Path, b_path: Path, by: Match = "time", offset: float = 0.0) -> dict[str, Any]:
@@ -138,9 +155,14 @@ def compare(a_path: Path, b_path: Path, by: Match = "time", offset: float = 0.0)
         - 180.0,
     }
     diff["horizontal"] = np.hypot(diff["north"], diff["east"])
-    matched = np.isfinite(diff["depth"])
-    summary = {q: _summary(x[matched], diff[q][matched]) for q in QUANTITIES}
+    # a frame matches where any difference is known (a log without positions has depth
+    # and heading only); each summary is over the frames where its own is known
+    matched = np.logical_or.reduce([np.isfinite(diff[q]) for q in QUANTITIES])
+    summary = {q: _summary(x, diff[q]) for q in QUANTITIES}
     notes = []
+    unplaced = [tr.name for tr in (a, b) if not np.isfinite(tr.ned[:, 0]).any()]
+    if unplaced:
+        notes.append(f"no position in {' and '.join(unplaced)}: depth and heading only")
     if a.local or b.local:
         notes.append(
             "some frames have no latitude/longitude: their NED frames are taken to share an origin"
@@ -160,6 +182,8 @@ def compare(a_path: Path, b_path: Path, by: Match = "time", offset: float = 0.0)
 
 
 def _summary(x: np.ndarray, d: np.ndarray) -> dict[str, float | None]:
+    known = np.isfinite(d)
+    x, d = x[known], d[known]
     if len(d) == 0:
         return {"mean": None, "rms": None, "max_abs": None, "at": None}
     worst = int(np.argmax(np.abs(d)))

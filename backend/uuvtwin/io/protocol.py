@@ -691,6 +691,7 @@ class Comparison(Message):
     of: int
     summary: dict[str, Difference]
     notes: list[str]
-    series: dict[str, list[float]] = Field(
-        description="x and each difference, at most 2000 points (evenly thinned)"
+    series: dict[str, list[float | None]] = Field(
+        description="x and each difference, at most 2000 points (evenly thinned); null where "
+        "unknown (a log without positions has depth and heading differences only)"
     )
