@@ -28,12 +28,25 @@ def test_update_is_the_textbook_kalman_update(m):
     S = H @ P @ H.T + R
     K = P @ H.T @ np.linalg.inv(S)
     dx_ref = dx + K @ y
-    P_ref = (np.eye(n) - K @ H) @ P
+    A = np.eye(n) - K @ H
+    P_ref = A @ P @ A.T + K @ R @ K.T  # Joseph form; (I - K H) P for this optimal K
     P1, dx1 = P.copy(), dx.copy()
     nis = update(P1, dx1, H, y, R, 1e9)
-    assert nis == pytest.approx(y @ np.linalg.solve(S, y))
-    assert np.allclose(dx1, dx_ref) and np.allclose(P1, P_ref, atol=1e-9)
-    assert np.allclose(P1, P1.T)
+    assert nis == pytest.approx(y @ np.linalg.solve(S, y), rel=1e-14)
+    assert np.allclose(dx1, dx_ref, rtol=1e-13, atol=0.0)
+    # the Cholesky solve and the n^2 m form of Joseph's agree with numpy's dense one to
+    # round-off (2e-16 to 5e-16 of the largest entry here; 300 random cases: <= 8.5e-16)
+    assert np.max(np.abs(P1 - P_ref)) <= 2e-15 * np.max(np.abs(P_ref))
+    assert np.allclose(P1, (np.eye(n) - K @ H) @ P, rtol=0.0, atol=1e-12)
+    assert np.array_equal(P1, P1.T)
+
+
+def test_a_measurement_without_a_positive_innovation_covariance_is_not_fused():
+    P, dx = np.zeros((15, 15)), np.zeros(15)  # nothing uncertain, a noiseless measurement
+    H = np.zeros((1, 15))
+    H[0, 2] = 1.0
+    nis = update(P, dx, H, np.array([1.0]), np.zeros((1, 1)), 16.0)
+    assert nis == -np.inf and np.all(dx == 0) and np.all(P == 0)
 
 
 def test_an_outlier_beyond_the_gate_is_not_fused():

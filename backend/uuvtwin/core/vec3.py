@@ -22,6 +22,12 @@ def vec(a: np.ndarray, i: int = 0) -> Vec3:
 
 
 @jit_inline
+def rows(M: np.ndarray) -> Mat3:
+    """A (3, 3) array's rows."""
+    return ((M[0, 0], M[0, 1], M[0, 2]), (M[1, 0], M[1, 1], M[1, 2]), (M[2, 0], M[2, 1], M[2, 2]))
+
+
+@jit_inline
 def cross(a: Vec3, b: Vec3) -> Vec3:
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 

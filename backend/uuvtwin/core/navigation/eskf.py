@@ -33,6 +33,7 @@ from uuvtwin.core.sensors.ins import (
     quat_from_rotation_vector,
     quat_mul,
 )
+from uuvtwin.core.vec3 import mv, rows, vec
 
 N = 15
 P_, V_, PHI, BG, BA = 0, 3, 6, 9, 12
@@ -128,7 +129,7 @@ def predict(
     C = ins_dcm(ins)
     f_b = force - bias[3:6]
     ins_step(ins, omega - bias[0:3], f_b, dt)
-    f_n = C @ f_b
+    f_n = mv(rows(C), vec(f_b))  # not BLAS: its dispatch costs more than 9 products
     Phi, Qd = w.Phi, w.Qd
     Phi[:, :] = 0.0
     Qd[:, :] = 0.0

@@ -4,6 +4,8 @@ Written out in loops: the matrices are 15x15 and the measurements one to three r
 numpy's BLAS calls cost more than the arithmetic.
 """
 
+import math
+
 import numpy as np
 
 from uuvtwin.core._jit import jit
@@ -56,42 +58,95 @@ def update(
 ) -> float:
     """Fuse one measurement into the error state dx and its covariance P, in place.
 
-    H (m, n), innovation (m,) = measured - predicted, R (m, m). Joseph form, so P stays
-    symmetric and positive. Returns the normalised innovation squared (NIS); a measurement
-    whose NIS exceeds ``gate`` (chi-square) is an outlier and is not fused (returns -NIS).
+    H (m, n), innovation (m,) = measured - predicted, R (m, m); P symmetric (as both moves
+    keep it). Joseph form, so P stays symmetric and positive. Returns the normalised
+    innovation squared (NIS); a measurement whose NIS exceeds ``gate`` (chi-square) is an
+    outlier and is not fused (returns -NIS), nor one whose S = H P H^T + R round-off left
+    without a positive pivot (returns -inf).
+
+    S is factored by Cholesky and solved, not inverted; the Joseph form is taken as
+    B = (I - K H) P = P - K (P H^T)^T, then B (I - K H)^T = B - (B H^T) K^T: all in loops
+    of n^2 m, where LAPACK's inverse and four 15 x 15 BLAS products cost their dispatch and
+    n^3 (and BLAS would not promise the same bits on every CPU).
     """
     m, n = H.shape
-    PHt = np.zeros((n, m))
+    PHt = np.empty((n, m))
     for i in range(n):
         for j in range(m):
             acc = 0.0
             for k in range(n):
                 acc += P[i, k] * H[j, k]
             PHt[i, j] = acc
-    S = R.copy()
+    L = np.empty((m, m))  # S's lower Cholesky factor
     for i in range(m):
-        for j in range(m):
+        for j in range(i + 1):
             acc = 0.0
             for k in range(n):
                 acc += H[i, k] * PHt[k, j]
-            S[i, j] += acc
-    S_inv = np.linalg.inv(S)
-    nis = 0.0
-    for i in range(m):
-        for j in range(m):
-            nis += innovation[i] * S_inv[i, j] * innovation[j]
+            L[i, j] = R[i, j] + acc
+    for j in range(m):
+        d = L[j, j]
+        for k in range(j):
+            d -= L[j, k] * L[j, k]
+        if not d > 0.0:
+            return -math.inf
+        d = math.sqrt(d)
+        L[j, j] = d
+        for i in range(j + 1, m):
+            acc = L[i, j]
+            for k in range(j):
+                acc -= L[i, k] * L[j, k]
+            L[i, j] = acc / d
+    nis = 0.0  # |L^-1 innovation|^2
+    z = np.empty(m)
+    for j in range(m):
+        acc = innovation[j]
+        for k in range(j):
+            acc -= L[j, k] * z[k]
+        z[j] = acc / L[j, j]
+        nis += z[j] * z[j]
     if nis > gate:
         return -nis
-    K = PHt @ S_inv
+    K = np.empty((n, m))  # K = P H^T S^-1: row i solves S k = (P H^T)[i]
+    for i in range(n):
+        for j in range(m):
+            acc = PHt[i, j]
+            for k in range(j):
+                acc -= L[j, k] * K[i, k]
+            K[i, j] = acc / L[j, j]
+        for j in range(m - 1, -1, -1):
+            acc = K[i, j]
+            for k in range(j + 1, m):
+                acc -= L[k, j] * K[i, k]
+            K[i, j] = acc / L[j, j]
     for i in range(n):
         for j in range(m):
             dx[i] += K[i, j] * innovation[j]
-    # Joseph form: P = (I - K H) P (I - K H)^T + K R K^T
-    A = np.eye(n) - K @ H
-    P[:, :] = A @ P @ A.T + K @ R @ K.T
+    B = np.empty((n, n))
     for i in range(n):
-        for j in range(i + 1, n):
-            s = 0.5 * (P[i, j] + P[j, i])
-            P[i, j] = s
-            P[j, i] = s
+        for k in range(n):
+            acc = P[i, k]
+            for j in range(m):
+                acc -= K[i, j] * PHt[k, j]
+            B[i, k] = acc
+    BHt = np.empty((n, m))
+    KR = np.empty((n, m))
+    for i in range(n):
+        for j in range(m):
+            acc = 0.0
+            rk = 0.0
+            for k in range(n):
+                acc += B[i, k] * H[j, k]
+            for k in range(m):
+                rk += K[i, k] * R[k, j]
+            BHt[i, j] = acc
+            KR[i, j] = rk
+    # P = B (I - K H)^T + K R K^T, its upper triangle mirrored: symmetric to the bit
+    for i in range(n):
+        for k in range(i, n):
+            acc = B[i, k]
+            for j in range(m):
+                acc += KR[i, j] * K[k, j] - BHt[i, j] * K[k, j]
+            P[i, k] = acc
+            P[k, i] = acc
     return nis
