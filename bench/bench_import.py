@@ -202,30 +202,37 @@ def memory(folder: Path, size: float) -> None:
         uploaded = time.monotonic() - t0
         assert answer.status == 202, started
         path = f"/api/imports/{started['job']['id']}"
+        sampled = 0.0
         while True:
             _, job = server.request("GET", path, token=started["owner_token"])
+            sampled = max(sampled, status_kb(pid, "VmRSS") / 1024)
             if job["state"] in ("done", "failed"):
                 break
             time.sleep(1.0)
         took = time.monotonic() - t0
         hwm = status_kb(pid, "VmHWM") / 1024
+        after = status_kb(pid, "VmRSS") / 1024
     finally:
         server.stop()
     print(f"memory: {mb:.0f} MB .tlog uploaded in {uploaded:.0f} s, imported in {took:.0f} s")
     print(f"  job {job['state']}: {job['decoded']} messages decoded")
     print(f"  server resident before {before:.0f} MB, peak (VmHWM) {hwm:.0f} MB")
+    print(f"  sampled each second while importing: at most {sampled:.0f} MB; after {after:.0f} MB")
     print(f"  target < {TARGET_RSS_MB:.0f} MB: {'met' if hwm < TARGET_RSS_MB else 'NOT met'}")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--mb", type=float, default=16.0, help="size of the throughput logs, MB")
+    ap.add_argument(
+        "--mb", type=float, default=16.0, help="size of the throughput logs, MB (0: none)"
+    )
     ap.add_argument("--memory-mb", type=float, default=0.0, help="size of the upload, MB")
     args = ap.parse_args()
     print(machine())
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
-        throughput(folder, args.mb * MB)
+        if args.mb:
+            throughput(folder, args.mb * MB)
         if args.memory_mb:
             memory(folder, args.memory_mb * MB)
 

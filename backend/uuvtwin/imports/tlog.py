@@ -32,8 +32,9 @@ from uuvtwin.imports.topics import Timed
 from uuvtwin.live.formats import mavlink
 
 Progress = Callable[[float], None]
-BATCH = 1 << 20
-"""bytes of MAVLink frames handed to the decoder at once"""
+BATCH = 1 << 18
+"""bytes of MAVLink frames handed to the decoder at once: a batch's readings as objects take
+~40 times its size (a 40 MB import peaked 99 MB over the app with 1 MiB, 69 MB with this)"""
 JUMP_US = 86_400_000_000
 """µs: a time a day away from the last one is damage, not a record"""
 _MAGIC = re.compile(rb"[\xfd\xfe]")

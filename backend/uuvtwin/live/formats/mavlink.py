@@ -307,29 +307,20 @@ class Columns:
 
     def readings(self) -> list[Reading]:
         names = list(self.values)
-        columns = [self.values[n].tolist() for n in names]
+        columns = [self.values[k].tolist() for k in names]
         n = len(self.order)
-        if self.present:
-            masks = [self.present[k].tolist() if k in self.present else None for k in names]
-            values = [
-                {
-                    k: col[i]
-                    for k, col, mask in zip(names, columns, masks, strict=True)
-                    if mask is None or mask[i]
-                }
-                for i in range(n)
-            ]
-        else:
-            values = [dict(zip(names, row, strict=True)) for row in zip(*columns, strict=True)]
+        # the columns are of one length (strict would cost a check a row)
+        values = [dict(zip(names, row, strict=False)) for row in zip(*columns, strict=False)]
+        for name, present in self.present.items():
+            for i in np.flatnonzero(~present).tolist():
+                del values[i][name]
         times = (
             [None] * n if self.time is None else [None if t != t else t for t in self.time.tolist()]
         )
         valid = [True] * n if self.valid is None else self.valid.tolist()
         kind, sensor, fused = self.kind, self.sensor, self.fused
-        return [
-            Reading(kind, sensor, fused, v, t, None, ok, at)
-            for v, t, ok, at in zip(values, times, valid, self.offset.tolist(), strict=True)
-        ]
+        rows = zip(values, times, valid, self.offset.tolist(), strict=False)
+        return [Reading(kind, sensor, fused, v, t, None, ok, at) for v, t, ok, at in rows]
 
 
 def readings(batch: list[Columns]) -> list[Reading]:
