@@ -9,6 +9,8 @@ from pydantic import ValidationError
 from scipy.stats import norm
 
 from plain_python import run_plain
+from uuvtwin.core.sensors import camera as camera_module
+from uuvtwin.core.sensors import image_nav as image_nav_module
 from uuvtwin.core.sensors.camera import (
     CameraSettings,
     ImageNavSettings,
@@ -370,6 +372,53 @@ def test_threshold_is_opencv_s_otsu() -> None:
         otsu, _ = cv2.threshold(image, 0, 255, cv2.THRESH_BINARY | cv2.THRESH_OTSU)
         m = image_navigation(image, raw)
         assert m[THRESHOLD] == max(otsu, m[BACKGROUND] + raw.navigation.noise_k * m[NOISE])
+
+
+def test_background_lookup_is_the_inverse_cdf_table() -> None:
+    """The background's DN, looked up by counting the CDF's steps (high byte first, low byte
+    for the pixels that need it), are those of the whole 2¹⁶-entry inverse-CDF table indexed
+    by the pixel's 16-bit draw, built the straightforward way; for spreads from none to wide."""
+    n = 1 << 16
+    for mean, sigma in ((39.9, 0.64), (8.0, 0.02), (250.3, 3.0), (128.0, 40.0), (20.0, 0.0)):
+        if sigma > 0.0:
+            cdf = np.rint(norm.cdf((np.arange(255) + 0.5 - mean) / sigma) * n).astype(int)
+            table = np.repeat(np.arange(256), np.diff(np.concatenate(([0], cdf, [n]))))
+        else:
+            table = np.full(n, round(mean))
+        steps = camera_module._background_steps(mean, sigma)
+        rng = np.random.default_rng(8)
+        high = rng.integers(0, 256, 50_000, dtype=np.uint8)
+        image = np.empty(high.size, dtype=np.uint8)
+        at = np.empty(high.size, dtype=np.int64)
+        m = camera_module._lookup_cells(high, steps, image, at)
+        low = rng.integers(0, 256, m, dtype=np.uint8)
+        camera_module._resolve_cells(image, high, at[:m], low, steps)
+        draws = high.astype(int) << 8
+        draws[at[:m]] |= low
+        assert np.array_equal(image, table[draws]), (mean, sigma)
+        settled = np.ones(high.size, dtype=bool)
+        settled[at[:m]] = False  # the pixels the high byte settles: any low byte, same DN
+        assert np.array_equal(image[settled], table[draws[settled] | 0xFF])
+
+
+def test_one_pass_scan_is_opencv_s_rounding_and_numpy_s_comparison() -> None:
+    """The navigation's single pass: its histogram is np.bincount of cv2.convertScaleAbs (ties
+    to even, saturated) and its occupied rows and columns those of numpy's ``smooth > floor``,
+    with the floor a Python float (compared in float32) that is not a float32."""
+    rng = np.random.default_rng(6)
+    smooth = np.abs(rng.normal(40.0, 30.0, (48, 64))).astype(np.float32)
+    smooth[0, :8] = [0.5, 1.5, 2.5, 254.5, 255.5, 300.0, 0.0, 41.0]  # ties, saturation
+    smooth[5, 9] = np.float32(70.1)
+    eight_bit = cv2.convertScaleAbs(smooth)
+    for floor in (70.1, 41.0, 40.999999, 1e9):
+        counts, rows, cols = image_nav_module._scan(smooth, np.float32(floor))
+        assert np.array_equal(counts, np.bincount(eight_bit.ravel(), minlength=256))
+        above = smooth > floor
+        assert np.array_equal(rows, above.any(axis=1)) and np.array_equal(cols, above.any(axis=0))
+    raw = rng.integers(0, 256, (30, 50)).astype(np.uint8)
+    counts, rows, cols = image_nav_module._scan(raw, 200.5)
+    assert np.array_equal(counts, np.bincount(raw.ravel(), minlength=256))
+    assert np.array_equal(rows, (raw > 200.5).any(axis=1))
 
 
 def test_a_seed_reproduces_the_frame() -> None:

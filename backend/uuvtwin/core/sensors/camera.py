@@ -33,7 +33,9 @@ need their low byte too), several times faster than drawing a normal per pixel. 
 below 2⁻¹⁶ per pixel are lost that way, i.e. the Gaussian's tails beyond ≈ 4.3 σ; a real
 sensor's tails are not Gaussian anyway. The normals of the region of interest and of the
 snow's pixels have the same resolution: the 2¹⁶ equally likely quantiles of the standard
-normal, looked up by a 16-bit uniform.
+normal, looked up by a 16-bit uniform. The region of interest, its snow and the snow outside
+it are exposed and converted to DN in one compiled pass (:func:`_expose`), as numpy would
+compute them, sum for sum.
 ``region_of_interest=False`` renders the same image the straightforward way (the baseline of
 bench/bench_camera.py; with ``noise=False`` both give the same expected image to within
 1 DN, tested).
@@ -46,7 +48,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 from scipy.special import ndtr, ndtri
 
-from uuvtwin.core._jit import jit
+from uuvtwin.core._jit import jit, jit_inline
 from uuvtwin.core.sensors.optics import (
     OpticsParams,
     ambient_radiance,
@@ -267,9 +269,14 @@ def electrons_per_joule(settings: CameraSettings, optics: OpticsParams) -> float
     return settings.quantum_efficiency / photon_energy(optics.wavelength)
 
 
-def background_electrons(depth: float, settings: CameraSettings, optics: OpticsParams) -> float:
+def background_electrons(
+    depth: float,
+    settings: CameraSettings,
+    optics: OpticsParams,
+    geom: CameraGeometry | None = None,
+) -> float:
     """Mean electrons per pixel from the water's backscattered daylight at ``depth`` (m)."""
-    geom = camera_geometry(settings)
+    geom = camera_geometry(settings) if geom is None else geom
     radiance = ambient_radiance(depth, optics) * settings.band_width  # W m⁻² sr⁻¹
     return radiance * geom.pixel_etendue * settings.exposure * electrons_per_joule(settings, optics)
 
@@ -291,6 +298,25 @@ class LightSpot(NamedTuple):
     glow_sigma_v: float
 
 
+@jit
+def _radiometry(
+    cam: np.ndarray, light_pos: np.ndarray, light_axis: np.ndarray, p: OpticsParams
+) -> tuple[float, float, float, float, float, float, float]:
+    """What the optics give the light spot, in one call from Python: range (m), cone factor,
+    direct and glow irradiance (W/m²), blur and source angles (rad), photon energy (J)."""
+    r, cos_off = light_geometry(cam, light_pos, light_axis)
+    cone = cone_factor(cos_off, p)
+    return (
+        r,
+        cone,
+        direct_irradiance(r, cone, p),
+        glow_irradiance(r, cone, p),
+        blur_angle(r, p),
+        source_angle(r, p),
+        photon_energy(p.wavelength),
+    )
+
+
 def light_spot(
     camera_pos_ned: np.ndarray,
     R_body_to_ned: np.ndarray,
@@ -307,17 +333,16 @@ def light_spot(
     rel = np.asarray(light_pos_ned, dtype=float) - cam
     R_cam_to_ned = np.asarray(R_body_to_ned, dtype=float) @ g.R_cam_to_body
     x, y, z = R_cam_to_ned.T @ rel
-    r, cos_off = light_geometry(
-        cam, np.asarray(light_pos_ned, float), np.asarray(light_axis_ned, float)
+    r, cone, direct_e, glow_e, blur, source, photon = _radiometry(
+        cam, np.asarray(light_pos_ned, float), np.asarray(light_axis_ned, float), optics
     )
-    cone = cone_factor(cos_off, optics)
     if x <= 0.0 or cone <= 0.0:
         return None
     incidence = x / r  # the aperture is seen at an angle: its projected area
-    to_e = g.aperture_area * incidence * settings.exposure * electrons_per_joule(settings, optics)
-    direct = direct_irradiance(r, cone, optics) * to_e
-    glow = glow_irradiance(r, cone, optics) * to_e
-    ang2 = blur_angle(r, optics) ** 2 + source_angle(r, optics) ** 2
+    to_e = g.aperture_area * incidence * settings.exposure * (settings.quantum_efficiency / photon)
+    direct = direct_e * to_e
+    glow = glow_e * to_e
+    ang2 = blur**2 + source**2
     lens2 = settings.lens_blur**2
     glow2 = ang2 + optics.glow_width**2
     return LightSpot(
@@ -332,13 +357,6 @@ def light_spot(
     )
 
 
-def _pixel_fractions(first: int, count: int, centre: float, sigma: float) -> np.ndarray:
-    """Share of a unit 1-D Gaussian falling in pixels first .. first+count−1 (pixel i spans
-    [i − ½, i + ½])."""
-    edges = (np.arange(first, first + count + 1, dtype=float) - 0.5 - centre) / sigma
-    return np.diff(ndtr(edges))
-
-
 def _reach(total: float, sigma_u: float, sigma_v: float, eps_e: float) -> tuple[float, float]:
     """Half-widths (px) beyond which a Gaussian of ``total`` electrons adds < eps_e a pixel."""
     peak = total / (2.0 * math.pi * sigma_u * sigma_v)
@@ -348,25 +366,98 @@ def _reach(total: float, sigma_u: float, sigma_v: float, eps_e: float) -> tuple[
     return k * sigma_u + 1.0, k * sigma_v + 1.0
 
 
-def _add_spot(signal: np.ndarray, row0: int, col0: int, spot: LightSpot) -> None:
-    """Add the direct spot and the aureole to ``signal`` (electrons), whose pixel [0, 0] is
-    image pixel (row0, col0)."""
-    rows, cols = signal.shape
+class SpotShares(NamedTuple):
+    """The light spot over a block of pixels, as the kernels take it: each component's
+    electrons and its shares by row and by column (the Gaussians are separable)."""
+
+    direct: float
+    direct_rows: np.ndarray
+    direct_cols: np.ndarray
+    glow: float
+    glow_rows: np.ndarray
+    glow_cols: np.ndarray
+
+
+_NO_SHARES = np.zeros(0)
+
+
+def _spot_shares(spot: LightSpot | None, row0: int, col0: int, rows: int, cols: int) -> SpotShares:
+    """The spot's shares over ``rows`` × ``cols`` pixels from image pixel (row0, col0): of
+    each unit 1-D Gaussian, the share in each pixel (pixel i spans [i − ½, i + ½]), all four
+    from one ``ndtr`` of their pixel edges. A component that brings no light (or no spot)
+    gets none, and adds nothing."""
+    if spot is None:
+        return SpotShares(0.0, _NO_SHARES, _NO_SHARES, 0.0, _NO_SHARES, _NO_SHARES)
+    axes = []  # (first pixel, count, centre, σ) of each share
     for total, su, sv in (
         (spot.direct, spot.sigma_u, spot.sigma_v),
         (spot.glow, spot.glow_sigma_u, spot.glow_sigma_v),
     ):
         if total > 0.0:
-            gx = _pixel_fractions(col0, cols, spot.u, su)
-            gy = _pixel_fractions(row0, rows, spot.v, sv)
-            signal += total * np.outer(gy, gx)
+            axes += [(row0, rows, spot.v, sv), (col0, cols, spot.u, su)]
+    cdf = ndtr(
+        np.concatenate(
+            [
+                (np.arange(first, first + count + 1, dtype=float) - 0.5 - centre) / sigma
+                for first, count, centre, sigma in axes
+            ]
+            or [_NO_SHARES]
+        )
+    )
+    shares = []
+    start = 0
+    for _, count, _, _ in axes:
+        shares.append(cdf[start + 1 : start + count + 1] - cdf[start : start + count])
+        start += count + 1
+    direct = shares[:2] if spot.direct > 0.0 else [_NO_SHARES, _NO_SHARES]
+    glow = shares[-2:] if spot.glow > 0.0 else [_NO_SHARES, _NO_SHARES]
+    return SpotShares(spot.direct, direct[0], direct[1], spot.glow, glow[0], glow[1])
+
+
+@jit_inline
+def _add_spot(signal: np.ndarray, spot: SpotShares) -> None:
+    """signal += total · rows[i] · cols[j] for the direct spot, then the aureole (the sums
+    numpy's ``signal += total * np.outer(rows, cols)`` makes)."""
+    for total, gy, gx in (
+        (spot.direct, spot.direct_rows, spot.direct_cols),
+        (spot.glow, spot.glow_rows, spot.glow_cols),
+    ):
+        if gy.size:
+            for i in range(signal.shape[0]):
+                for j in range(signal.shape[1]):
+                    signal[i, j] += total * (gy[i] * gx[j])
+
+
+class Sensor(NamedTuple):
+    """What turns electrons into DN (from the settings)."""
+
+    full_well: float
+    read_noise2: float
+    """electrons², σ_read²."""
+    gain: float
+    dark_level: float
+
+
+def _sensor(settings: CameraSettings) -> Sensor:
+    return Sensor(settings.full_well, settings.read_noise**2, settings.gain, settings.dark_level)
+
+
+@jit_inline
+def _pixel_dn(signal: float, z: float, noisy: bool, sensor: Sensor) -> np.uint8:
+    """Electrons → 8-bit output: full well, shot + read noise (a standard normal z, unless
+    not noisy), gain, dark level, rounding, clipping."""
+    s = min(signal, sensor.full_well)
+    if noisy:
+        s = s + math.sqrt(s + sensor.read_noise2) * z
+    dn = sensor.dark_level + sensor.gain * s
+    return np.uint8(np.rint(min(max(dn, 0.0), 255.0)))
 
 
 class Snow(NamedTuple):
     """Marine snow of one frame: the pixels it falls on and its electrons there."""
 
     pixels: np.ndarray
-    """flat indices into the image, each once (overlapping specks are summed)."""
+    """flat indices into the image, ascending, each once (overlapping specks are summed)."""
     electrons: np.ndarray
 
 
@@ -407,16 +498,18 @@ def _integrate_specks(
                         flat[k] = row * width + col
                         e[k] = total[i] * share_y[a] * share_x[b]
                         k += 1
-    order = np.argsort(flat[:k], kind="mergesort")  # stable: the same sums, compiled or not
+    # by pixel, and within a pixel in the order the specks came (the sums' order): the keys
+    # are unique, so any sort gives that order
+    keys = np.sort(flat[:k] * k + np.arange(k))
     pixels = np.empty(k, dtype=np.int64)
     electrons = np.zeros(k)
     u = -1
-    for j in range(k):
-        pixel = flat[order[j]]
+    for key in keys:
+        pixel, j = divmod(key, k)
         if u < 0 or pixel != pixels[u]:
             u += 1
             pixels[u] = pixel
-        electrons[u] += e[order[j]]
+        electrons[u] += e[j]
     return pixels[: u + 1], electrons[: u + 1]
 
 
@@ -433,64 +526,114 @@ def _marine_snow(settings: CameraSettings, bg_e: float, rng: np.random.Generator
 
 
 _NO_SNOW = Snow(np.zeros(0, dtype=np.int64), np.zeros(0))
-
-
-def _to_dn(signal: np.ndarray, settings: CameraSettings, z: np.ndarray | None) -> np.ndarray:
-    """Electrons → 8-bit output: full well, shot + read noise (standard normals z, or none),
-    gain, dark level, rounding, clipping."""
-    s = np.minimum(signal, settings.full_well)
-    if z is not None:
-        s = s + np.sqrt(s + settings.read_noise**2) * z
-    dn = settings.dark_level + settings.gain * s
-    return np.rint(np.clip(dn, 0.0, 255.0)).astype(np.uint8)
-
-
-def background_lut(mean_dn: float, sigma_dn: float) -> np.ndarray:
-    """(2¹⁶,) uint8: DN of a pixel whose 16-bit uniform draw is the index, for a pixel of
-    N(mean_dn, sigma_dn²) rounded and clipped to 0–255 (inverse-CDF sampling)."""
-    n = 1 << _LUT_BITS
-    if sigma_dn <= 0.0:
-        return np.full(n, int(np.rint(np.clip(mean_dn, 0.0, 255.0))), dtype=np.uint8)
-    upper_edges = (np.arange(255, dtype=float) + 0.5 - mean_dn) / sigma_dn
-    cdf = np.rint(ndtr(upper_edges) * n).astype(np.int64)
-    counts = np.diff(np.concatenate(([0], cdf, [n])))
-    return np.repeat(np.arange(256, dtype=np.uint8), counts)
-
-
-def _random_bytes(rng: np.random.Generator, n: int) -> np.ndarray:
-    """(n,) uint8 uniform: whole 64-bit draws, about twice as fast as ``rng.bytes``."""
-    return rng.integers(0, 1 << 64, -(-n // 8), dtype=np.uint64).view(np.uint8)[:n]
+_NO_DRAWS = np.zeros(0, dtype=np.uint16)
 
 
 @jit
-def _lookup_cells(
-    high: np.ndarray, first: np.ndarray, mixed: np.ndarray, image: np.ndarray, at: np.ndarray
-) -> int:
-    """image = first[high], pixel by pixel; the indices of the pixels that fell in a mixed
-    cell go to ``at``, and their count is returned (one pass, where numpy takes three)."""
+def _outside(pixels: np.ndarray, width: int, r0: int, r1: int, c0: int, c1: int) -> int:
+    """How many of the flat ``pixels`` lie outside rows r0..r1−1 × columns c0..c1−1."""
+    n = 0
+    for p in pixels:
+        row, col = divmod(p, width)
+        if not (r0 <= row < r1 and c0 <= col < c1):
+            n += 1
+    return n
+
+
+@jit
+def _expose(
+    image: np.ndarray,
+    r0: int,
+    c0: int,
+    rows: int,
+    cols: int,
+    bg_e: float,
+    spot: SpotShares,
+    snow: Snow,
+    z_roi: np.ndarray,
+    z_out: np.ndarray,
+    quantiles: np.ndarray,
+    noisy: bool,
+    sensor: Sensor,
+) -> None:
+    """The region of interest (``rows`` × ``cols`` from pixel (r0, c0): background, spot and
+    snow) and the snow outside it, into ``image``; each pixel's normal is the one of
+    ``quantiles`` its 16-bit uniform picks: ``z_roi`` row by row over the region, ``z_out``
+    over the snow's pixels outside it, in their order."""
+    width = image.shape[1]
+    signal = np.full((rows, cols), bg_e)
+    _add_spot(signal, spot)
+    for k in range(snow.pixels.size):
+        row, col = divmod(snow.pixels[k], width)
+        if r0 <= row < r0 + rows and c0 <= col < c0 + cols:
+            signal[row - r0, col - c0] += snow.electrons[k]
+    for i in range(rows):
+        for j in range(cols):
+            z = quantiles[z_roi[i * cols + j]] if noisy else 0.0
+            image[r0 + i, c0 + j] = _pixel_dn(signal[i, j], z, noisy, sensor)
+    flat = image.ravel()
     m = 0
-    for i in range(high.size):
+    for k in range(snow.pixels.size):
+        row, col = divmod(snow.pixels[k], width)
+        if not (r0 <= row < r0 + rows and c0 <= col < c0 + cols):
+            z = quantiles[z_out[m]]
+            flat[snow.pixels[k]] = _pixel_dn(bg_e + snow.electrons[k], z, True, sensor)
+            m += 1
+
+
+def _background_steps(mean_dn: float, sigma_dn: float) -> np.ndarray:
+    """(255,) int64: the inverse-CDF sampling of a pixel of N(mean_dn, sigma_dn²) rounded
+    and clipped to 0–255, by a 16-bit uniform draw i: the pixel's DN is the number of steps
+    at or below i (step k is the draw at which DN k + 1 begins)."""
+    n = 1 << _LUT_BITS
+    k = np.arange(255, dtype=float)
+    if sigma_dn <= 0.0:
+        return np.where(k < np.rint(np.clip(mean_dn, 0.0, 255.0)), 0, n)
+    return np.rint(ndtr((k + 0.5 - mean_dn) / sigma_dn) * n).astype(np.int64)
+
+
+@jit_inline
+def _dn_at(steps: np.ndarray, draw: int, k: int) -> int:
+    """The DN of a 16-bit ``draw``, counting the steps from k (a DN at or below it)."""
+    while k < steps.size and steps[k] <= draw:
+        k += 1
+    return k
+
+
+@jit
+def _lookup_cells(high: np.ndarray, steps: np.ndarray, image: np.ndarray, at: np.ndarray) -> int:
+    """Each pixel's DN from the high byte of its 16-bit draw, into ``image``: a cell (a high
+    byte, 2⁸ draws) holds one DN, except the few that hold a step; the indices of the pixels
+    that fell in one of those go to ``at``, and their count is returned."""
+    first = np.empty(256, dtype=np.uint8)
+    mixed = np.empty(256, dtype=np.int64)
+    k = 0
+    for cell in range(256):
+        k = _dn_at(steps, cell << 8, k)
+        first[cell] = k
+        mixed[cell] = _dn_at(steps, (cell << 8) | 0xFF, k) != k
+    m = 0
+    for i in range(high.size):  # no branch: a mixed cell is a random few % of the pixels
         cell = high[i]
         image[i] = first[cell]
-        if mixed[cell]:
-            at[m] = i
-            m += 1
+        at[m] = i
+        m += mixed[cell]
     return m
 
 
 @jit
 def _resolve_cells(
-    image: np.ndarray, high: np.ndarray, at: np.ndarray, low: np.ndarray, cells: np.ndarray
+    image: np.ndarray, high: np.ndarray, at: np.ndarray, low: np.ndarray, steps: np.ndarray
 ) -> None:
-    """The pixels listed in ``at`` take their DN from their cell's row, at their low byte."""
+    """The pixels listed in ``at`` take the DN of their whole draw, high and low byte."""
     for j in range(at.size):
         i = at[j]
-        image[i] = cells[high[i], low[j]]
+        image[i] = _dn_at(steps, (int(high[i]) << 8) | int(low[j]), image[i])
 
 
-def _standard_normals(rng: np.random.Generator, n: int) -> np.ndarray:
-    """(n,) standard normal, to 2⁻¹⁶ in probability (the tails beyond ≈ 4.3 σ are lost)."""
-    return _NORMAL_QUANTILES[_random_bytes(rng, 2 * n).view(np.uint16)]
+def _random_bytes(rng: np.random.Generator, n: int) -> np.ndarray:
+    """(n,) uint8 uniform: whole 64-bit draws, about twice as fast as ``rng.bytes``."""
+    return rng.integers(0, 1 << 64, -(-n // 8), dtype=np.uint64).view(np.uint8)[:n]
 
 
 def _background(
@@ -506,14 +649,12 @@ def _background(
     if rng is None:
         return np.full((h, w), int(np.rint(np.clip(mean_dn, 0.0, 255.0))), dtype=np.uint8)
     sigma_dn = settings.gain * math.sqrt(s + settings.read_noise**2)
-    cells = background_lut(mean_dn, sigma_dn).reshape(256, 256)  # [high byte, low byte]
+    steps = _background_steps(mean_dn, sigma_dn)
     high = _random_bytes(rng, h * w)
     image = np.empty(h * w, dtype=np.uint8)
     at = np.empty(h * w, dtype=np.int64)
-    m = _lookup_cells(
-        high, np.ascontiguousarray(cells[:, 0]), cells[:, 0] != cells[:, -1], image, at
-    )
-    _resolve_cells(image, high, at[:m], _random_bytes(rng, m), cells)
+    m = _lookup_cells(high, steps, image, at)
+    _resolve_cells(image, high, at[:m], _random_bytes(rng, m), steps)
     return image.reshape(h, w)
 
 
@@ -541,7 +682,7 @@ def render(
     """
     geom = camera_geometry(settings)
     h, w = settings.height, settings.width
-    bg_e = background_electrons(depth, settings, optics)
+    bg_e = background_electrons(depth, settings, optics, geom)
     spot = light_spot(
         camera_pos_ned, R_body_to_ned, light_pos_ned, light_axis_ned, settings, optics, geom
     )
@@ -559,21 +700,32 @@ def render(
         gu, gv = _reach(spot.glow, spot.glow_sigma_u, spot.glow_sigma_v, eps_e)
         du, dv = max(du, gu), max(dv, gv)
         c0 = max(math.floor(spot.u - du), 0)
-        c1 = min(math.ceil(spot.u + du) + 1, w)
+        c1 = max(min(math.ceil(spot.u + du) + 1, w), c0)
         r0 = max(math.floor(spot.v - dv), 0)
-        r1 = min(math.ceil(spot.v + dv) + 1, h)
-    rows, cols = np.divmod(snow.pixels, w)
-    in_roi = (rows >= r0) & (rows < r1) & (cols >= c0) & (cols < c1)
-    if spot is not None and r1 > r0 and c1 > c0:
-        signal = np.full((r1 - r0, c1 - c0), bg_e)
-        _add_spot(signal, r0, c0, spot)
-        signal[rows[in_roi] - r0, cols[in_roi] - c0] += snow.electrons[in_roi]
-        z = _standard_normals(rng, signal.size).reshape(signal.shape) if noise else None
-        image[r0:r1, c0:c1] = _to_dn(signal, settings, z)
-    out = ~in_roi
-    if out.any():
-        e = bg_e + snow.electrons[out]
-        image.ravel()[snow.pixels[out]] = _to_dn(e, settings, _standard_normals(rng, e.size))
+        r1 = max(min(math.ceil(spot.v + dv) + 1, h), r0)
+    rows, cols = r1 - r0, c1 - c0
+    if rows * cols == 0:
+        rows = cols = 0
+    # the normals' draws: the region's first, then the snow's outside it
+    z_roi = _random_bytes(rng, 2 * rows * cols).view(np.uint16) if noise and rows else _NO_DRAWS
+    outside = _outside(snow.pixels, w, r0, r0 + rows, c0, c0 + cols)
+    z_out = _random_bytes(rng, 2 * outside).view(np.uint16) if outside else _NO_DRAWS
+    shares = _spot_shares(spot, r0, c0, rows, cols)
+    _expose(
+        image,
+        r0,
+        c0,
+        rows,
+        cols,
+        bg_e,
+        shares,
+        snow,
+        z_roi,
+        z_out,
+        _NORMAL_QUANTILES,
+        noise,
+        _sensor(settings),
+    )
     return image
 
 
@@ -584,11 +736,21 @@ def _render_full(
     rng: np.random.Generator | None,
 ) -> np.ndarray:
     """Every pixel the straightforward way: signal, then a normal per pixel."""
-    signal = np.full((settings.height, settings.width), bg_e)
-    if spot is not None:
-        _add_spot(signal, 0, 0, spot)
+    h, w = settings.height, settings.width
+    signal = np.full((h, w), bg_e)
+    _add_spot(signal, _spot_shares(spot, 0, 0, h, w))
     if rng is None:
-        return _to_dn(signal, settings, None)
+        return _to_dn(signal, np.zeros(signal.shape), False, _sensor(settings))
     snow = _marine_snow(settings, bg_e, rng)
     signal.ravel()[snow.pixels] += snow.electrons
-    return _to_dn(signal, settings, rng.standard_normal(signal.shape))
+    return _to_dn(signal, rng.standard_normal(signal.shape), True, _sensor(settings))
+
+
+@jit
+def _to_dn(signal: np.ndarray, z: np.ndarray, noisy: bool, sensor: Sensor) -> np.ndarray:
+    """Each pixel of ``signal`` (electrons) to DN, with its standard normal of ``z``."""
+    out = np.empty(signal.shape, dtype=np.uint8)
+    for i in range(signal.shape[0]):
+        for j in range(signal.shape[1]):
+            out[i, j] = _pixel_dn(signal[i, j], z[i, j], noisy, sensor)
+    return out

@@ -45,7 +45,10 @@ each run of occupied lines to keep the runs apart: the same areas as the whole f
 background's) are counted by a compiled loop into eight partial histograms, because a
 frame's pixels crowd into two or three bins and OpenCV's single histogram makes each count
 wait for the last; Otsu's search over the 256 bins is OpenCV's, step for step, so the
-threshold is the one ``cv2.threshold`` returns (tested).
+threshold is the one ``cv2.threshold`` returns (tested). After OpenCV's smoothing, one
+compiled pass over the smoothed frame (:func:`_scan`) rounds it to 8 bits as
+``cv2.convertScaleAbs`` does, counts Otsu's histogram and finds the occupied rows and columns,
+where five passes (rounding, histogram, comparison, two maxima) did the same (tested).
 
 Pixel coordinates are OpenCV's: pixel (u, v) = (column, row), its centre at the integers,
 so the image centre is ((W − 1)/2, (H − 1)/2).
@@ -101,6 +104,35 @@ def _histogram(image: np.ndarray) -> np.ndarray:
         for c in range(image.shape[1]):
             parts[c & 7, image[r, c]] += 1
     return parts.sum(axis=0)
+
+
+@jit
+def _scan(smooth: np.ndarray, floor: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One pass over the smoothed frame: the histogram of its values rounded to 8 bits (to
+    the nearest, ties to even, saturated: as ``cv2.convertScaleAbs`` rounds a frame that is
+    never negative), and which rows and which columns hold a pixel above ``floor``. Row by
+    row, in loops the compiler vectorises (the rounding, the count above the floor) but for
+    the histogram's, eight histograms as in :func:`_histogram`."""
+    h, w = smooth.shape
+    parts = np.zeros((8, 256), dtype=np.int64)
+    rows = np.zeros(h, dtype=np.bool_)
+    cols = np.zeros(w, dtype=np.bool_)
+    bins = np.empty(w, dtype=np.uint8)
+    for r in range(h):
+        line = smooth[r]
+        for c in range(w):
+            bins[c] = np.uint8(min(max(np.rint(line[c]), 0.0), 255.0))
+        for c in range(w):
+            parts[c & 7, bins[c]] += 1
+        above = 0
+        for c in range(w):
+            above += line[c] > floor
+        if above:
+            rows[r] = True
+            for c in range(w):
+                if line[c] > floor:
+                    cols[c] = True
+    return parts.sum(axis=0), rows, cols
 
 
 @jit
@@ -166,11 +198,10 @@ def _kernel(sigma: float) -> np.ndarray:
     return cv2.getGaussianKernel(size, sigma).ravel()
 
 
-def _kept_lines(line_max: np.ndarray) -> np.ndarray:
-    """Indices of the rows (or columns) holding a bright pixel, each run of them followed by
-    one empty line: that line keeps the runs either side apart once the other empty lines
-    are dropped."""
-    occupied = line_max.ravel() > 0
+def _kept_lines(occupied: np.ndarray) -> np.ndarray:
+    """Indices of the rows (or columns) holding a bright pixel (``occupied``), each run of
+    them followed by one empty line: that line keeps the runs either side apart once the
+    other empty lines are dropped."""
     keep = occupied.copy()
     keep[1:] |= occupied[:-1]
     return np.flatnonzero(keep)
@@ -184,7 +215,6 @@ def image_navigation(image: np.ndarray, settings: CameraSettings, t: float = 0.0
             f"got {image.dtype} {image.shape}"
         )
     nav = settings.navigation
-    geom = camera_geometry(settings)
     out = np.zeros(len(FIELDS))
     out[T] = t
 
@@ -192,29 +222,30 @@ def image_navigation(image: np.ndarray, settings: CameraSettings, t: float = 0.0
     if nav.smoothing_sigma > 0.0:
         w = _kernel(nav.smoothing_sigma)
         smooth = cv2.sepFilter2D(image, cv2.CV_32F, w, w, borderType=cv2.BORDER_REPLICATE)
-        smooth8 = cv2.convertScaleAbs(smooth)
         gain = float(np.sum(w * w))  # σ of white noise after the 2-D kernel, per σ before
     else:
         smooth = image
-        smooth8 = image
         gain = 1.0
     noise = gain * math.sqrt(sigma_raw**2 + 1.0 / 12.0)  # the raw rounding is noise too
     floor = background + nav.noise_k * noise
-    threshold = max(_otsu(_histogram(smooth8)), floor)
+    # the smoothed frame's 8-bit histogram (Otsu's input) and, areas being judged by their
+    # whole extent above the noise (hysteresis: at Otsu's level a bright compact light at
+    # 30 m is a core no bigger than two touching specks), the lines holding such a pixel
+    # (compared as numpy compares the frame with a Python float: float32 for the smoothed)
+    typed_floor = np.float32(floor) if smooth.dtype == np.float32 else floor
+    counts, occupied_rows, occupied_cols = _scan(smooth, typed_floor)
+    threshold = max(_otsu(counts), floor)
     out[THRESHOLD] = threshold
     out[BACKGROUND] = background
     out[NOISE] = noise
 
-    # areas are judged by their whole extent above the noise (hysteresis): at Otsu's level a
-    # bright compact light at 30 m is a core no bigger than two touching specks
-    above_noise = (smooth > floor).view(np.uint8)
     # no area crosses an empty column or row, and the bright pixels are few: the areas are
     # labelled on the occupied columns and rows alone, a small fraction of the frame
-    cols = _kept_lines(above_noise.max(axis=0))
+    cols = _kept_lines(occupied_cols)
     if cols.size == 0:
         return out
-    rows = _kept_lines(above_noise.max(axis=1))
-    compact = above_noise[rows][:, cols]
+    rows = _kept_lines(occupied_rows)
+    compact = (smooth[np.ix_(rows, cols)] > floor).view(np.uint8)
     _, labels, stats, _ = cv2.connectedComponentsWithStats(compact, connectivity=8)
     best = int(np.argmax(stats[1:, cv2.CC_STAT_AREA])) + 1
     area = int(stats[best, cv2.CC_STAT_AREA])
@@ -228,6 +259,7 @@ def image_navigation(image: np.ndarray, settings: CameraSettings, t: float = 0.0
         core[:] = True
     u = float(light_cols[core].mean())  # eq. 40: every pixel of the binarised light weighs 1
     v = float(light_rows[core].mean())
+    geom = camera_geometry(settings)
     out[VALID] = 1.0
     out[U] = u
     out[V] = v
