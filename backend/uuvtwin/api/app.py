@@ -13,7 +13,6 @@ from typing import Annotated, Any, Literal
 from fastapi import (
     Depends,
     FastAPI,
-    Header,
     Query,
     Request,
     Response,
@@ -27,6 +26,8 @@ from starlette.websockets import WebSocketState
 
 from uuvtwin import __version__
 from uuvtwin.api import assets, errors
+from uuvtwin.api.callers import Token, bearer, client_of
+from uuvtwin.api.campaigns import add_campaign_routes
 from uuvtwin.api.compare import comparison
 from uuvtwin.api.guard import Guard
 from uuvtwin.api.imports import ImportForm, Imports, import_form, is_recording
@@ -75,25 +76,9 @@ AUTH_TIMEOUT = 10.0
 _client_message: TypeAdapter[Any] = TypeAdapter(ClientMessage)
 
 
-def bearer(authorization: Annotated[str | None, Header()] = None) -> str | None:
-    """The token of ``Authorization: Bearer <token>``, if any."""
-    if not authorization:
-        return None
-    scheme, _, token = authorization.partition(" ")
-    if scheme.lower() != "bearer" or not token.strip():
-        raise SessionError("unauthorized", "Authorization must be 'Bearer <token>'", 401)
-    return token.strip()
-
-
-Token = Annotated[str | None, Depends(bearer)]
 RecordingName = Annotated[
     str, PathParam(pattern=RECORDING_NAME.pattern, description="a recording's file name")
 ]
-
-
-def client_of(request: Request | WebSocket) -> str:
-    """The caller's address: what the quotas count by."""
-    return request.client.host if request.client else "unknown"
 
 
 def create_app(
@@ -104,9 +89,6 @@ def create_app(
     quotas: dict[str, Quota] | None = None,
     campaign_settings: CampaignSettings | None = None,
 ):
-    # here, not at the top: the campaign routes take this module's Token and client_of
-    from uuvtwin.api.campaigns import add_campaign_routes
-
     manager = Manager(settings)
     limiter = Limiter(quotas)
     imports = Imports(manager)

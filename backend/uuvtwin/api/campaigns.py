@@ -26,7 +26,7 @@ from fastapi.responses import FileResponse, JSONResponse
 from pydantic import BaseModel, ConfigDict, Field, JsonValue, StrictBool, ValidationError
 
 from uuvtwin.api import errors
-from uuvtwin.api.app import Token, client_of
+from uuvtwin.api.callers import Token, client_of
 from uuvtwin.api.quotas import Limiter
 from uuvtwin.campaign.jobs import RUNNING, Campaign, Campaigns, CampaignSettings
 from uuvtwin.campaign.plan import Plan, parse_grid, parse_vary
