@@ -62,6 +62,9 @@ GPS_LEAP_SECONDS = 18
 """GPS - UTC since 2017-01-01."""
 UNIX_US_INT = 10**15
 """A time_usec above this (2001-09) is since the Unix epoch, not since boot."""
+FEW = 64
+"""frames of a call grouped by kind in Python, not numpy (whose calls cost more than a
+link's datagram of one or two frames takes to decode)"""
 DEG = math.pi / 180.0
 """rad a degree, as ``math.radians`` multiplies"""
 
@@ -162,15 +165,22 @@ class Decoder:
     def _count(self, msgid: np.ndarray) -> dict[int, np.ndarray]:
         """The frames counted by kind; per message id (in the order the ids first came), the
         numbers of its frames."""
-        ids, first, counts = np.unique(msgid, return_index=True, return_counts=True)
-        by_id = np.argsort(msgid, kind="stable")
-        bounds = np.concatenate(([0], np.cumsum(counts)))
+        groups: dict[int, np.ndarray] = {}
+        if len(msgid) <= FEW:
+            numbers: dict[int, list[int]] = {}
+            for i, m in enumerate(msgid.tolist()):
+                numbers.setdefault(m, []).append(i)
+            groups = {m: np.array(n, dtype=np.int64) for m, n in numbers.items()}
+        else:
+            ids, first, counts = np.unique(msgid, return_index=True, return_counts=True)
+            by_id = np.argsort(msgid, kind="stable")
+            bounds = np.concatenate(([0], np.cumsum(counts))).tolist()
+            for i in np.argsort(first).tolist():
+                groups[int(ids[i])] = by_id[bounds[i] : bounds[i + 1]]
         kinds = self.counters.kinds
-        groups = {}
-        for i in np.argsort(first).tolist():
-            name = scan.NAMES[int(ids[i])]
-            kinds[name] = kinds.get(name, 0) + int(counts[i])
-            groups[int(ids[i])] = by_id[bounds[i] : bounds[i + 1]]
+        for m, n in groups.items():
+            name = scan.NAMES[m]
+            kinds[name] = kinds.get(name, 0) + len(n)
         self.counters.messages += len(msgid)
         return groups
 
