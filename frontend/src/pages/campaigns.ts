@@ -3,7 +3,7 @@
 // kept beside the sessions' (under campaign-<id>): the owner's cancels, resumes and removes
 // it; a private campaign is read with it, since the server lists it to no one else.
 
-import { api, ApiError, request } from "../api";
+import { ApiError, request } from "../api";
 import {
   type CampaignInfo,
   type CampaignRun,
@@ -19,6 +19,7 @@ import {
 } from "../campaign";
 import { clear, h, toast } from "../dom";
 import { formatDate } from "../format";
+import { fillScenarios } from "../scenariopicker";
 import { allTokens, getTokens, saveTokens } from "../tokens";
 import "../campaigns.css";
 
@@ -155,11 +156,7 @@ async function startForm(): Promise<HTMLElement> {
     error,
     h("button", { type: "submit", class: "primary", "data-testid": "campaign-start" }, "Start campaign"),
   );
-  try {
-    for (const s of await api.scenarios()) scenario.append(h("option", { value: s, selected: s === "docking" }, s));
-  } catch (e) {
-    error.textContent = `cannot list scenarios: ${(e as Error).message}`;
-  }
+  await fillScenarios(scenario, error);
   form.addEventListener("submit", async (ev) => {
     ev.preventDefault();
     error.textContent = "";

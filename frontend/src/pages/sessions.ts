@@ -5,6 +5,7 @@ import type { CreateSession, RecordingInfo, SessionInfo } from "../protocol";
 import { api, ApiError } from "../api";
 import { clear, copyText, h, toast } from "../dom";
 import { formatBytes, formatClock, formatDate, stateHint, toRad } from "../format";
+import { fillScenarios } from "../scenariopicker";
 import { allTokens, forgetTokens, getTokens, saveTokens, sharePath } from "../tokens";
 import { comparePanel, importPanel } from "./imports";
 
@@ -76,11 +77,7 @@ export async function sessionsPage(root: HTMLElement): Promise<void> {
     ),
   );
 
-  try {
-    for (const s of await api.scenarios()) scenarioSelect.append(h("option", { value: s, selected: s === "docking" }, s));
-  } catch (e) {
-    error.textContent = `cannot list scenarios: ${(e as Error).message}`;
-  }
+  await fillScenarios(scenarioSelect, error);
 
   form.addEventListener("submit", async (ev) => {
     ev.preventDefault();
