@@ -196,7 +196,7 @@ def _rows(cphi: float, sphi: float, cth: float, sth: float, cpsi: float, spsi: f
     )
 
 
-@jit
+@jit_inline
 def _row(M: np.ndarray, i: int, v: Vec6) -> float:
     return (
         M[i, 0] * v[0]
@@ -208,7 +208,7 @@ def _row(M: np.ndarray, i: int, v: Vec6) -> float:
     )
 
 
-@jit
+@jit_inline
 def mat6_vec(M: np.ndarray, v: Vec6) -> Vec6:
     """M v for a 6x6 matrix, as a tuple (the hot path allocates nothing)."""
     return (
@@ -221,7 +221,7 @@ def mat6_vec(M: np.ndarray, v: Vec6) -> Vec6:
     )
 
 
-@jit
+@jit_inline
 def coriolis(M: np.ndarray, nu: Vec6) -> Vec6:
     """C(nu) nu for a symmetric mass matrix M (Fossen eq. 3.46 / 6.43).
 
