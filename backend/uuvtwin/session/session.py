@@ -34,6 +34,9 @@ TICK = 0.02
 """s of wall time between the clock's ticks (the simulation's 50 Hz at 1×)."""
 IDLE_FLUSH = 0.5
 """s: a paused or finished session's recorder is flushed this often (the crash window)."""
+DISK_CHECK = 0.5
+"""s of wall time between two looks at the free disk while recording (a lockstep run
+records some 8 MB a second: far less than the reserve it keeps)."""
 INLINE_WALL = 0.002
 """s: a batch expected to take less runs on the event loop itself. Handing it to a worker
 thread and back, the two threads taking the interpreter lock from each other, costs more
@@ -209,8 +212,10 @@ class Session:
         self._scene: dict[str, Any] | None = None
         self._last_capture = -math.inf
         self._step_wall = math.inf
-        """s of wall time the last batch took a step (steps, frames and recording): whether
-        the next batch runs on the event loop (:data:`INLINE_WALL`)."""
+        """s the last batch took a step (steps, frames and recording), in its thread's CPU
+        time (a busy machine's waits are not the batch's): whether the next batch runs on the
+        event loop (:data:`INLINE_WALL`)."""
+        self._disk_checked = -math.inf
         self._last_frame: str | None = None
         """The newest frame sent, for a watcher who joins while the clock stands still."""
         self._on_change = on_change
@@ -434,7 +439,7 @@ class Session:
     def _work(self, n: int, want_camera: bool) -> _Made:
         """In the worker thread: step the source, stamp and record what it made."""
         src = self.source
-        began = time.perf_counter()
+        began = time.thread_time()
         frames, events = src.step(n)
         made = _Made(frames, events)
         stamp = time.time_ns()
@@ -455,7 +460,7 @@ class Session:
         if want_camera and src.t - self._last_capture >= 1.0 / self.capture_rate - 1e-9:
             made.images = self._capture()
         self._record(made)
-        self._step_wall = (time.perf_counter() - began) / max(1, n)
+        self._step_wall = (time.thread_time() - began) / max(1, n)
         return made
 
     def _record(self, made: _Made) -> None:
@@ -463,7 +468,11 @@ class Session:
         recorder = self._recorder
         if recorder is None:
             return
-        if self._disk_low is not None and self._disk_low():
+        now = time.monotonic()
+        due = now - self._disk_checked >= DISK_CHECK
+        if due:
+            self._disk_checked = now
+        if due and self._disk_low is not None and self._disk_low():
             self._recorder = None
             recorder.close()
             message = "recording stopped at this time: the server's disk is nearly full"
