@@ -13,6 +13,7 @@ import resource
 import shutil
 import socket
 import subprocess
+import threading
 import time
 import urllib.request
 from pathlib import Path
@@ -21,14 +22,21 @@ from typing import Any
 import numpy as np
 import psutil
 import pytest
+import uvicorn
 import websockets
 import zstandard
 from mcap.data_stream import RecordBuilder
 from mcap.records import Chunk, DataEnd, Footer, Header
 from mcap.writer import MCAP0_MAGIC
+from starlette.applications import Starlette
+from starlette.requests import Request
+from starlette.responses import PlainTextResponse
+from starlette.routing import Route, WebSocketRoute
+from starlette.websockets import WebSocket
 from websockets.exceptions import ConnectionClosed, InvalidHandshake, InvalidStatus
 
-from live_server import Server, bearer, closed_with
+from live_server import Server, bearer, closed_with, free_port
+from uuvtwin.api.connections import BoundedWebSocketProtocol, TimedH11Protocol
 
 MiB = 2**20
 
@@ -485,6 +493,51 @@ def test_a_flood_of_idle_connections_neither_runs_out_of_descriptors_nor_keeps_o
     grown = len(log.read_text()) - logged
     print(f"{closed} idle connections let go; the log grew {grown} bytes")
     assert grown < 64 * 1024
+
+
+def test_connections_are_forgotten_once_gone_or_upgraded() -> None:
+    # in process, to see the protocol's table: a uvicorn on 127.0.0.1 with the server's
+    # protocols and an app of one page and one WebSocket
+    async def page(_: Request) -> PlainTextResponse:
+        return PlainTextResponse("ok")
+
+    async def hello(ws: WebSocket) -> None:
+        await ws.accept()
+        await ws.send_text("hi")
+        await ws.close()
+
+    app = Starlette(routes=[Route("/", page), WebSocketRoute("/ws", hello)])
+    port = free_port()
+    config = uvicorn.Config(
+        app,
+        host="127.0.0.1",
+        port=port,
+        http=TimedH11Protocol,
+        ws=BoundedWebSocketProtocol,
+        lifespan="off",
+        log_config=None,
+    )
+    served = uvicorn.Server(config)
+    thread = threading.Thread(target=served.run)
+    thread.start()
+    try:
+        while not served.started:
+            time.sleep(0.05)
+
+        async def visit() -> None:
+            for _ in range(20):
+                async with websockets.connect(f"ws://127.0.0.1:{port}/ws") as ws:
+                    assert await ws.recv() == "hi"
+
+        asyncio.run(visit())
+        for _ in range(5):
+            with urllib.request.urlopen(f"http://127.0.0.1:{port}/") as r:
+                assert r.read() == b"ok"
+        time.sleep(0.5)
+        assert len(TimedH11Protocol.waiting) == 0  # none held for ever
+    finally:
+        served.should_exit = True
+        thread.join()
 
 
 def test_idle_and_slow_connections_are_closed(server: Server) -> None:

@@ -16,7 +16,7 @@ as it can send (a gigabyte in seconds). Past :data:`MAX_UNREAD` bytes unsent it 
 
 import asyncio
 import logging
-from typing import ClassVar
+from typing import Any, ClassVar
 
 from uvicorn.protocols.http.h11_impl import H11Protocol
 from uvicorn.protocols.websockets.websockets_sansio_impl import WebSocketsSansIOProtocol
@@ -50,6 +50,11 @@ class TimedH11Protocol(H11Protocol):
             self._head_timer.cancel()
         self.waiting.pop(self, None)
         super().connection_lost(exc)
+
+    def handle_websocket_upgrade(self, event: Any) -> None:
+        # the WebSocket's protocol has the connection now: this one hears no more of it
+        self.waiting.pop(self, None)
+        super().handle_websocket_upgrade(event)
 
     def _arm(self) -> None:
         if self._head_timer is not None:
