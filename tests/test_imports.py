@@ -692,6 +692,23 @@ def _nmea_lines() -> list[str]:
     return NMEA_LOG.read_text().splitlines()
 
 
+def test_nmea_last_line_without_line_end_or_checksum_is_cut_short(tmp_path: Path) -> None:
+    """A sentence may lack its checksum or, last in a file, its line end; with neither it
+    cannot be told from one cut short by a power loss: skipped and said."""
+    rmc = "$GPRMC,123519,A,4807.038,N,01131.000,E,022.4,084.4,230394,003.1,W*6A"
+    assert pynmea2.parse(rmc, check=True).latitude == pytest.approx(48.1173)
+    for tail, kept in [(rmc, 2), (rmc[:-3], 1), (rmc[:-3] + "\r\n", 2), (rmc[:30], 1)]:
+        path = tmp_path / "cut.nmea"
+        path.write_text(rmc + "\r\n" + tail)
+        items, report = read_all(path, "nmea")
+        assert len(items) == kept, tail
+        cut = [what for _, what in report.problems if "cut short" in what]
+        assert len(cut) == 2 - kept
+        if cut:
+            assert report.problems[0][0] == f"byte {len(rmc) + 2}"
+            assert report.bytes_skipped == len(tail)
+
+
 def test_ardusub_nmea_sample_against_pynmea2() -> None:
     """The ArduSub NMEA log (a logger's prefix before each sentence) read by the live NMEA
     decoder: every RMC and GGA as pynmea2 reads it, at the sentence's UTC time."""
@@ -878,7 +895,7 @@ FORMATS = ["mcap", "rosbag1", "tlog", "nmea", "dataflash"]
 def _clean(clean_files: dict[str, Any], fmt: str) -> tuple[bytes, list[Any]]:
     if fmt not in clean_files:
         pytest.skip(f"no {fmt} sample here")
-    return clean_files[fmt]  # type: ignore[no-any-return]
+    return clean_files[fmt]
 
 
 @pytest.mark.parametrize("fmt", FORMATS)

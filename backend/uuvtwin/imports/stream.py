@@ -30,7 +30,7 @@ def read(path: Path, report: Report, fmt: str, progress: Progress | None = None)
             chunk = f.read(CHUNK)
             last = not chunk
             if last:
-                if not text:
+                if not text or _cut_short(window, done, fmt, report):
                     break
                 chunk = b"\r\n"  # ends a last line that has no line end
             keep = window[-_LOOKBACK:]
@@ -52,6 +52,22 @@ def read(path: Path, report: Report, fmt: str, progress: Progress | None = None)
                 progress(done / size)
     clock.close()
     counted(report, decoder.counters)
+
+
+def _cut_short(window: bytes, size: int, fmt: str, report: Report) -> bool:
+    """The file's last line is an NMEA sentence with neither its line end nor its checksum:
+    it cannot be told from one cut short (a sentence may lack a checksum, not both), so it is
+    skipped and said; ``window`` ends the file of ``size`` bytes."""
+    if fmt != "nmea" or window.endswith(b"\n"):
+        return False
+    start = window.rfind(b"$", window.rfind(b"\n") + 1)
+    if start < 0 or b"*" in window[start:]:
+        return False
+    offset = size - (len(window) - start)
+    report.problem(f"byte {offset}", "the last sentence has no line end and no checksum: cut short")
+    report.framing_errors += 1
+    report.bytes_skipped += len(window) - start
+    return True
 
 
 def counted(report: Report, counters: Counters) -> None:

@@ -337,11 +337,11 @@ def readings(batch: list[Columns]) -> list[Reading]:
     """A batch's readings as objects, in the stream's order."""
     if len(batch) == 1:
         return batch[0].readings()
+    if not batch:
+        return []
     made = [r for columns in batch for r in columns.readings()]
-    order: Any = (
-        np.argsort(np.concatenate([c.order for c in batch]), kind="stable") if batch else []
-    )
-    return [made[i] for i in order]
+    order = np.argsort(np.concatenate([c.order for c in batch]), kind="stable")
+    return [made[i] for i in order.tolist()]
 
 
 @dataclass(slots=True)
