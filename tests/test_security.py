@@ -35,7 +35,7 @@ from starlette.routing import Route, WebSocketRoute
 from starlette.websockets import WebSocket
 from websockets.exceptions import ConnectionClosed, InvalidHandshake, InvalidStatus
 
-from live_server import Server, bearer, closed_with, free_port
+from live_server import STARTUP, Server, bearer, closed_with, free_port
 from uuvtwin.api.connections import BoundedWebSocketProtocol, TimedH11Protocol
 
 MiB = 2**20
@@ -177,7 +177,7 @@ def test_failed_replays_leave_no_zombie(tmp_path: Path) -> None:
         c = s.create(seed=23, public=True, speed=10.0)
         id, owner = c["session"]["id"], c["owner_token"]
         # frames recorded first: a run restarted before its first frame has nothing to damage
-        deadline = time.monotonic() + 60.0
+        deadline = time.monotonic() + STARTUP  # its first run may compile the kernels
         while s.get(f"/api/sessions/{id}")["t"] < 1.0:
             assert time.monotonic() < deadline, "the session never ran"
             time.sleep(0.1)
@@ -339,7 +339,7 @@ def test_replays_are_capped_and_cost_one_descriptor_each(tmp_path: Path) -> None
     try:
         c = s.create(seed=35, public=True, speed=50.0, overrides={"duration": 20.0})
         id = c["session"]["id"]
-        deadline = time.monotonic() + 120.0
+        deadline = time.monotonic() + STARTUP  # its first run may compile the kernels
         while s.get(f"/api/sessions/{id}")["state"] != "finished":
             assert time.monotonic() < deadline, "the run never finished"
             time.sleep(0.2)
