@@ -10,7 +10,6 @@ ground station's, for every message: the autopilot's own clocks are not on one a
 """
 
 import contextlib
-import gc
 import mmap
 import re
 from collections.abc import Callable, Iterator
@@ -28,7 +27,7 @@ from uuvtwin.imports.detect import (
 )
 from uuvtwin.imports.mapped import forget
 from uuvtwin.imports.report import Report
-from uuvtwin.imports.stream import counted
+from uuvtwin.imports.stream import collector_paused, counted
 from uuvtwin.imports.topics import Timed
 from uuvtwin.live.formats import mavlink
 
@@ -76,7 +75,7 @@ offsets are in the file"""
 
 def read(path: Path, report: Report, progress: Progress | None = None) -> Iterator[Timed]:
     for batch in batches(path, report, progress):
-        with _collector_paused():
+        with collector_paused():
             made = mavlink.readings([columns for _, columns in batch])
         if len(batch) == 1:
             yield from zip(batch[0][0].tolist(), made, strict=True)
@@ -84,20 +83,6 @@ def read(path: Path, report: Report, progress: Progress | None = None) -> Iterat
             order = np.argsort(np.concatenate([c.order for _, c in batch]), kind="stable")
             times = np.concatenate([t for t, _ in batch])[order]
             yield from zip(times.tolist(), made, strict=True)
-
-
-@contextlib.contextmanager
-def _collector_paused() -> Iterator[None]:
-    """The cyclic garbage collector held off while a batch's readings are made: they hold no
-    cycles, and its passes over the thousands of new objects cost as much as making them
-    (a reading 4.2 -> 2.1 us). Never across a ``yield``: the caller's code runs with it on."""
-    enabled = gc.isenabled()
-    gc.disable()
-    try:
-        yield
-    finally:
-        if enabled:
-            gc.enable()
 
 
 def batches(path: Path, report: Report, progress: Progress | None = None) -> Iterator[Batch]:
