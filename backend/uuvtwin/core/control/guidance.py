@@ -23,8 +23,8 @@ class Path(NamedTuple):
     """(K,) arc length at each vertex (m)."""
     helix: bool
     """Whether a helix continues the polyline from its last vertex."""
-    center: np.ndarray
-    """(2,) helix axis, north and east (m)."""
+    center: tuple[float, float]
+    """Helix axis, north and east (m)."""
     radius: float
     angle0: float
     """Polar angle of the helix start about the axis (rad, from north towards east)."""
@@ -43,7 +43,7 @@ def polyline_path(points: np.ndarray) -> Path:
     if np.any(legs <= 0.0):
         raise ValueError("path points must be distinct (a leg of zero length)")
     s = np.concatenate([[0.0], np.cumsum(legs)])
-    return Path(pts, s, False, np.zeros(2), 0.0, 0.0, 0.0, 0.0)
+    return Path(pts, s, False, (0.0, 0.0), 0.0, 0.0, 0.0, 0.0)
 
 
 def helix_path(
@@ -67,7 +67,7 @@ def helix_path(
     base = polyline_path(np.stack([start - lead_in * level, start]))
     return base._replace(
         helix=True,
-        center=np.array(center, dtype=float),
+        center=(float(center[0]), float(center[1])),
         radius=radius,
         angle0=0.0,
         angle_rate=angular_rate / speed,

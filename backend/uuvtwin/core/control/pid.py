@@ -158,10 +158,11 @@ class ChannelTables(NamedTuple):
     e_hi: float
     ec_lo: float
     ec_hi: float
-    k0: np.ndarray
-    """(3,) base gains Kp, Ki, Kd."""
-    dk_scale: np.ndarray
-    """(3,) dk_max / 6: ΔK per fuzzy output unit."""
+    k0: tuple[float, float, float]
+    """Base gains Kp, Ki, Kd. (Tuples, not arrays: the hot path binds the channel a few
+    times a step, and each array in it is a reference count moved each time.)"""
+    dk_scale: tuple[float, float, float]
+    """dk_max / 6: ΔK per fuzzy output unit."""
     u_min: float
     u_max: float
     integral_limit: float
@@ -177,8 +178,12 @@ def compile_channel(settings: ChannelSettings, fuzzy: bool) -> ChannelTables:
         e_hi=float(settings.e_range[1]),
         ec_lo=float(settings.ec_range[0]),
         ec_hi=float(settings.ec_range[1]),
-        k0=np.array(settings.k0, dtype=np.float64),
-        dk_scale=np.array(settings.dk_max, dtype=np.float64) / UNIVERSE_MAX,
+        k0=(float(settings.k0[0]), float(settings.k0[1]), float(settings.k0[2])),
+        dk_scale=(
+            float(settings.dk_max[0]) / UNIVERSE_MAX,
+            float(settings.dk_max[1]) / UNIVERSE_MAX,
+            float(settings.dk_max[2]) / UNIVERSE_MAX,
+        ),
         u_min=float(settings.u_min),
         u_max=float(settings.u_max),
         integral_limit=float(settings.integral_limit),

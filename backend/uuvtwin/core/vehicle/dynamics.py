@@ -39,7 +39,8 @@ class VehicleModel(NamedTuple):
     M_inv: np.ndarray
     W: float
     B: float
-    r_g: np.ndarray
+    r_g: tuple[float, float, float]
+    """m, the centre of gravity from the CB (body axes)."""
     stations: np.ndarray
     """(N, 3) hull strips for buoyancy at the surface: body x from the CB (m), radius (m),
     share of the displaced volume."""
@@ -128,7 +129,7 @@ def vehicle_model(s: VehicleSettings) -> VehicleModel:
         M_inv=np.linalg.inv(M_RB + M_A),
         W=s.weight,
         B=s.buoyancy,
-        r_g=np.array([s.xg, s.yg, s.zg]),
+        r_g=(float(s.xg), float(s.yg), float(s.zg)),
         stations=hull_stations(s),
         reach=max(s.x_cb_from_nose, s.length - s.x_cb_from_nose) + 0.5 * s.diameter,
         Xuu=s.Xuu,
@@ -197,27 +198,47 @@ def _rows(cphi: float, sphi: float, cth: float, sth: float, cpsi: float, spsi: f
 
 
 @jit_inline
-def _row(M: np.ndarray, i: int, v: Vec6) -> float:
-    return (
-        M[i, 0] * v[0]
-        + M[i, 1] * v[1]
-        + M[i, 2] * v[2]
-        + M[i, 3] * v[3]
-        + M[i, 4] * v[4]
-        + M[i, 5] * v[5]
-    )
-
-
-@jit_inline
 def mat6_vec(M: np.ndarray, v: Vec6) -> Vec6:
-    """M v for a 6x6 matrix, as a tuple (the hot path allocates nothing)."""
+    """M v for a 6x6 matrix, as a tuple (the hot path allocates nothing); each row summed
+    left to right, written out (a helper per row made 7 inlines of each product, and the
+    navigated loop's compile grew with them)."""
     return (
-        _row(M, 0, v),
-        _row(M, 1, v),
-        _row(M, 2, v),
-        _row(M, 3, v),
-        _row(M, 4, v),
-        _row(M, 5, v),
+        M[0, 0] * v[0]
+        + M[0, 1] * v[1]
+        + M[0, 2] * v[2]
+        + M[0, 3] * v[3]
+        + M[0, 4] * v[4]
+        + M[0, 5] * v[5],
+        M[1, 0] * v[0]
+        + M[1, 1] * v[1]
+        + M[1, 2] * v[2]
+        + M[1, 3] * v[3]
+        + M[1, 4] * v[4]
+        + M[1, 5] * v[5],
+        M[2, 0] * v[0]
+        + M[2, 1] * v[1]
+        + M[2, 2] * v[2]
+        + M[2, 3] * v[3]
+        + M[2, 4] * v[4]
+        + M[2, 5] * v[5],
+        M[3, 0] * v[0]
+        + M[3, 1] * v[1]
+        + M[3, 2] * v[2]
+        + M[3, 3] * v[3]
+        + M[3, 4] * v[4]
+        + M[3, 5] * v[5],
+        M[4, 0] * v[0]
+        + M[4, 1] * v[1]
+        + M[4, 2] * v[2]
+        + M[4, 3] * v[3]
+        + M[4, 4] * v[4]
+        + M[4, 5] * v[5],
+        M[5, 0] * v[0]
+        + M[5, 1] * v[1]
+        + M[5, 2] * v[2]
+        + M[5, 3] * v[3]
+        + M[5, 4] * v[4]
+        + M[5, 5] * v[5],
     )
 
 
