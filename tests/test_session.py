@@ -7,9 +7,12 @@ from pathlib import Path
 
 import pytest
 
+from uuvtwin.core.scenarios.presets import preset
 from uuvtwin.io.protocol import ControlRequest, CreateSession
 from uuvtwin.io.recording import Recorder, is_complete
 from uuvtwin.session.manager import Manager, Settings
+from uuvtwin.session.session import Session
+from uuvtwin.session.simulated import SimulatedSource
 
 
 def test_a_control_while_the_recording_closes_is_answered(
@@ -46,3 +49,41 @@ def test_a_control_while_the_recording_closes_is_answered(
             await manager.stop()
 
     assert is_complete(asyncio.run(go()))
+
+
+def test_an_unrecorded_session_keeps_no_camera_images() -> None:
+    """The navigation keeps each image it used until the session takes it for the recording;
+    a session with nothing to record it in (no recordings folder, or its recording stopped
+    on a full disk) must take them too, or they pile up: ~300 kB each, 10 a second near the
+    dock."""
+
+    async def go() -> tuple[int, int]:
+        source = SimulatedSource(preset("docking"), 1)
+        session = Session(
+            "unrecorded",
+            "docking",
+            source,
+            scenario_name="docking",
+            seed=1,
+            public=False,
+            created=0.0,
+            recordings=None,
+            speed=100.0,
+        )
+        await session.start()
+        try:
+            nav = source.flight.navigation
+            assert nav is not None
+            while not source.finished and len(nav.camera_messages) < 200:
+                await asyncio.sleep(0.05)
+            # a step waits for the batch in flight (up to 100 s of flight at 100x), then is
+            # one batch more: what a batch leaves behind is left behind for good
+            await session.control(ControlRequest(action="pause"))
+            await session.control(ControlRequest(action="step", steps=1))
+            return len(nav.camera_messages), len(nav.images)
+        finally:
+            await session.stop()
+
+    used, kept = asyncio.run(go())
+    assert used >= 200  # the camera was in use for 20 s or more
+    assert kept == 0

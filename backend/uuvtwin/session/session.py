@@ -454,9 +454,10 @@ class Session:
             made.texts.append((frame["t"], data.decode()))
         for event in events:
             self._stamp(event)
-        if self._recorder is not None:
-            made.raw = src.raw_messages()
-            made.camera = src.camera_messages()
+        # taken whether or not they are recorded: a source keeps them until taken (a session
+        # whose recording stopped on a full disk grew by 300 kB an image at 10 Hz)
+        made.raw = src.raw_messages()
+        made.camera = src.camera_messages()
         if want_camera and src.t - self._last_capture >= 1.0 / self.capture_rate - 1e-9:
             made.images = self._capture()
         self._record(made)
