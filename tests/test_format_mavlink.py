@@ -13,7 +13,7 @@ from datetime import UTC, datetime, timedelta
 from typing import Any
 
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
@@ -445,6 +445,14 @@ def test_damage_loses_only_the_damaged_frames_and_counts_them(
     got = []
     for a, b in zip([0, *cuts], [*cuts, len(stream)], strict=True):
         got += d.feed(stream[a:b])
+    starts, pos = [], 0
+    for frame in intact:
+        pos = stream.index(frame, pos)
+        starts.append(pos)
+        pos += len(frame)
+    # a damaged frame whose claimed bytes (running into the next frame) pass their CRC after
+    # all is a frame, once in 65536: the framing's rule (pymavlink's too) takes it
+    assume(all(r.offset in starts for r in got))
     # the intact frames as a clean stream (one decoder: a reading may depend on the frames
     # before it, as VFR_HUD's heading does on ATTITUDE's)
     clean = Decoder().feed(b"".join(intact))
