@@ -548,6 +548,45 @@ def test_tlog_with_garbage_and_a_bad_crc_loses_only_those(tmp_path: Path) -> Non
     assert not _signature_times(items) - _signature_times(clean)
 
 
+def test_tlog_columns_are_the_readings_across_batches(tmp_path: Path) -> None:
+    """The reader's columns (tlog.batches) and its Reading objects (what an import builds
+    frames from) are the same readings, over a log of several 256 KiB batches; pymavlink's
+    own .tlog loop reads as many messages."""
+    import struct
+
+    from pymavlink import mavutil
+
+    from uuvtwin.imports import tlog
+
+    frames = [record[8:] for record in tlog_records()]
+    t0 = 1_797_000_000_000_000
+    data = b"".join(
+        struct.pack(">Q", t0 + i * 5000) + frames[i % len(frames)] for i in range(20_000)
+    )
+    assert len(data) > 3 * tlog.BATCH
+    path = tmp_path / "long.tlog"
+    path.write_bytes(data)
+    items, report = read_all(path, "tlog")
+    columns = []
+    for batch in tlog.batches(path, Report("tlog")):
+        for times, c in batch:
+            for i, (t, offset) in enumerate(zip(times.tolist(), c.offset.tolist(), strict=True)):
+                values = {
+                    k: float(v[i])
+                    for k, v in c.values.items()
+                    if k not in c.present or c.present[k][i]
+                }
+                columns.append((t, c.kind, offset, values))
+    columns.sort(key=lambda row: row[2])
+    assert [(t, r.kind, r.offset, r.values) for t, r in items] == columns
+    assert report.problem_count == 0
+    log = mavutil.mavlink_connection(str(path), dialect="ardupilotmega")
+    n = 0
+    while log.recv_msg() is not None:
+        n += 1
+    assert sum(k.read for k in report.kinds.values()) == n == 20_000
+
+
 def _signature_times(items: list[Any]) -> Counter[tuple[str, float]]:
     return Counter((r.kind, round(t, 6)) for t, r in items)
 
