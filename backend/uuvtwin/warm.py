@@ -26,6 +26,7 @@ def warm() -> dict[str, Any]:
     source = SimulatedSource(preset("docking"), 1)
     source.step(SESSION_FRAMES)
     source.scene()
+    _warm_mavlink()
     return {
         "kernels": len(KERNELS),
         "loaded": _count(KERNELS, "_cache_hits"),
@@ -33,6 +34,30 @@ def warm() -> dict[str, Any]:
         "seconds": round(time.perf_counter() - start, 2),
         "cache_files_removed": clean_cache(),
     }
+
+
+def _warm_mavlink() -> None:
+    """The MAVLink decoder's kernels, as a live link and a .tlog import call them (and
+    known to :func:`clean_cache`, which would otherwise take their cache files for stale)."""
+    import struct
+    import tempfile
+    from pathlib import Path
+
+    from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+    from uuvtwin.imports import tlog
+    from uuvtwin.imports.report import Report
+    from uuvtwin.live.formats.mavlink import Decoder
+
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    frame = mav.attitude_encode(0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0).pack(mav)
+    Decoder().feed(frame * 3)
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "warm.tlog"
+        t0 = 1_700_000_000_000_000  # µs since the Unix epoch, as a ground station stamps
+        path.write_bytes(b"".join(struct.pack(">Q", t0 + i) + frame for i in range(3)))
+        for _ in tlog.read(path, Report(format="tlog")):
+            pass
 
 
 def _count(kernels: list[Any], counter: str) -> int:
