@@ -87,3 +87,22 @@ def test_an_unrecorded_session_keeps_no_camera_images() -> None:
     used, kept = asyncio.run(go())
     assert used >= 200  # the camera was in use for 20 s or more
     assert kept == 0
+
+
+def test_a_finished_run_lets_its_trace_go() -> None:
+    """The trace is for the frames and the summary: once the run has ended both are made, and
+    a finished session keeps only the last row (an hour's run: 67 of its 86 MiB); a restart
+    flies again with a whole trace."""
+    source = SimulatedSource(preset("docking").model_copy(update={"duration": 2.0}), 1)
+    frames: list[dict[str, object]] = []
+    while not source.finished:
+        frames += source.step(40)[0]
+    last = frames[-1]
+    assert len(frames) == 101 and last["t"] == 2.0
+    assert source.summary is not None and source.summary["sim_time_s"] == 2.0
+    f = source.flight
+    for rows in (f.out_x, f.out_u, f.out_ref, f.out_est, f.out_mode):
+        assert rows.shape[0] == 1
+    assert f.out_x[0].tolist()[:3] == last["truth"]["position"]  # type: ignore[index]
+    source.begin()
+    assert len(source.step(10)[0]) == 10

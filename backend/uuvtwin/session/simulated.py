@@ -260,10 +260,21 @@ class SimulatedSource:
         events = self._mode_events() + self._fault_events()
         if ended:
             self.finished = True
+            self._let_go()
             events.append(self._end_event())
             if pilot is not None:
                 pilot.finish(self.t, self.outcome, events[-1]["data"])
         return frames, events
+
+    def _let_go(self) -> None:
+        """A finished run keeps its trace's last row only: the trace was for its frames and
+        its summary, both made now, and it is most of what a session holds (67 of 86 MiB for
+        an hour's run): a finished session waiting to be watched or deleted holds the rest."""
+        f = self.flight
+        k = f.k
+        f.out_x, f.out_u, f.out_ref, f.out_est, f.out_mode = (
+            a[k : k + 1].copy() for a in (f.out_x, f.out_u, f.out_ref, f.out_est, f.out_mode)
+        )
 
     def _mode_events(self) -> list[dict[str, Any]]:
         nav = self.flight.navigation
