@@ -80,7 +80,7 @@ def test_an_unrecorded_session_keeps_no_camera_images() -> None:
             # one batch more: what a batch leaves behind is left behind for good
             await session.control(ControlRequest(action="pause"))
             await session.control(ControlRequest(action="step", steps=1))
-            return len(nav.camera_messages), len(nav.images)
+            return len(nav.camera_messages), len(nav.images or [])
         finally:
             await session.stop()
 
