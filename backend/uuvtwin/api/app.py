@@ -101,6 +101,7 @@ def create_app(
             yield
         finally:
             await asyncio.to_thread(campaigns.stop)
+            await asyncio.to_thread(imports.stop)
             await manager.stop()
 
     app = FastAPI(
@@ -314,6 +315,14 @@ def create_app(
         """An import's progress, then its report and recording, or why it failed (422)."""
         job, status = imports.get(id, token)
         return JSONResponse(job.model_dump(mode="json"), status_code=status)
+
+    @app.delete(
+        "/api/imports/{id}", status_code=204, tags=["recordings"], responses=E(401, 403, 404, 422)
+    )
+    async def cancel_import(id: str, token: Token) -> Response:
+        """Cancel an import (its process killed, nothing recorded), or forget a finished one."""
+        await asyncio.to_thread(imports.cancel, id, token)
+        return Response(status_code=204)
 
     @app.post("/api/compare", tags=["recordings"], responses=E(401, 403, 404, 422, 429))
     async def compare(request: Request, req: CompareRequest) -> Comparison:

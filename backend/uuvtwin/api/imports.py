@@ -3,10 +3,13 @@
 
 A recording of the twin goes on to the manager's ``save_upload`` as before; anything else the
 content names a log format of (or that the upload's ``format`` says) is imported. One import
-runs at a time, in a thread: the decoders take a core and the machine's others are the
-simulations'. The uploader owns the recording to be (the tokens come with the job's answer);
-the job itself is read with the owner token. A failed job answers its ``GET`` with the 422
-it ended in, and the topics and types it found when it held nothing the twin can show.
+runs at a time: the decoders take a core and the machine's others are the simulations'. It
+runs in a child process (:mod:`uuvtwin.imports.child`), followed by a thread, so the server
+keeps to its own memory and outlives a decoder's crash; ``DELETE`` on the job and the
+server's stop kill it, and an import that ends without its report leaves no recording. The
+uploader owns the recording to be (the tokens come with the job's answer); the job itself is
+read with the owner token. A failed job answers its ``GET`` with the 422 it ended in, and the
+topics and types it found when it held nothing the twin can show.
 """
 
 import logging
@@ -17,7 +20,7 @@ import time
 from collections import OrderedDict
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import IO, Annotated, Any
+from typing import IO, TYPE_CHECKING, Annotated, Any
 
 from fastapi import Form
 
@@ -28,6 +31,9 @@ from uuvtwin.io.recording import RecordingError, check_bounded
 from uuvtwin.io.store import RecordingRow, token_hash
 from uuvtwin.session.manager import Manager, MiB, private_error
 from uuvtwin.session.session import SessionError
+
+if TYPE_CHECKING:
+    from uuvtwin.imports.child import ImportProcess
 
 log = logging.getLogger("uuvtwin.imports")
 
@@ -69,6 +75,9 @@ class _Job:
     status: int = 200
     finished: float | None = None
     folder: Path = field(default_factory=Path)
+    process: "ImportProcess | None" = None
+    cancelled: bool = False
+    thread: threading.Thread | None = None
 
     def public(self) -> ImportJob:
         return ImportJob.model_validate(
@@ -131,8 +140,6 @@ class Imports:
     ) -> tuple[ImportJob, str, str]:
         """Keep the upload and queue its import; the job and the recording's tokens. The
         format and the options are checked before: a bad one is a 422 now, not a job."""
-        from uuvtwin.imports.build import Options
-
         self.manager.check_disk("upload", 0)
         shown = Path(filename or "upload").name[:200] or "upload"
         with self._lock:
@@ -141,7 +148,7 @@ class Imports:
             raise SessionError(
                 "busy", f"{pending} imports are waiting: retry in a minute", 429, retry_after=60
             )
-        options = _options(form)
+        _check(form)
         id = secrets.token_hex(8)
         folder = self.folder / id
         folder.mkdir(parents=True)
@@ -162,24 +169,55 @@ class Imports:
             raise
         owner, share = secrets.token_urlsafe(32), secrets.token_urlsafe(32)
         job = _Job(id, shown, fmt, written, token_hash(owner), token_hash(share), folder=folder)
+        job.thread = threading.Thread(
+            target=self._run, args=(job, path, form), name=f"import-{id}", daemon=True
+        )
         with self._lock:
             self.jobs[id] = job
             self._forget()
-        options = Options(fmt, options.mapping, options.origin, options.dock)
-        threading.Thread(
-            target=self._run, args=(job, path, options), name=f"import-{id}", daemon=True
-        ).start()
+        job.thread.start()
         log.info("import queued", extra={"job": id, "format": fmt, "bytes": written})
         return job.public(), owner, share
 
     def get(self, id: str, token: str | None) -> tuple[ImportJob, int]:
         """The job and the status its GET answers with (422 for one that failed so)."""
+        job = self._owned(id, token)
+        return job.public(), job.status
+
+    def cancel(self, id: str, token: str | None) -> None:
+        """Forget the job: a queued one never starts, a running one's process is killed and
+        its thread removes the upload and what was written. A finished job's recording stays
+        (it is deleted as any recording is)."""
+        job = self._owned(id, token)
+        with self._lock:
+            job.cancelled = True
+            self.jobs.pop(id, None)
+            process = job.process
+        if process is not None:
+            process.kill()
+        log.info("import cancelled", extra={"job": id})
+
+    def stop(self) -> None:
+        """The server is stopping: every import's process killed, and their threads given
+        a moment to remove what was written."""
+        with self._lock:
+            jobs = list(self.jobs.values())
+            for job in jobs:
+                job.cancelled = True
+        for job in jobs:
+            if job.process is not None:
+                job.process.kill()
+        for job in jobs:
+            if job.thread is not None:
+                job.thread.join(timeout=10.0)
+
+    def _owned(self, id: str, token: str | None) -> _Job:
         job = self.jobs.get(id)
         if job is None:
             raise SessionError("not_found", f"no import {id!r}", 404)
         if not token or not secrets.compare_digest(token_hash(token), job.owner_hash):
             raise private_error(f"import {id}", token)
-        return job.public(), job.status
+        return job
 
     def _keep(self, upload: IO[bytes], path: Path) -> int:
         limit = self.manager.settings.max_upload
@@ -194,20 +232,49 @@ class Imports:
                 out.write(chunk)
         return written
 
-    def _run(self, job: _Job, path: Path, options: Any) -> None:
-        from uuvtwin.imports.build import import_file
+    def _run(self, job: _Job, path: Path, form: ImportForm) -> None:
+        from uuvtwin.imports.build import partial_path, recording_name
+        from uuvtwin.imports.child import ImportDiedError, ImportProcess
 
         def progress(_phase: str, fraction: float, decoded: int) -> None:
             job.fraction, job.decoded = min(1.0, fraction), decoded
 
+        recordings = self.manager.settings.recordings
+        name = recording_name(path)
+        done = False
         try:
             with self._one:
-                job.state = "importing"
-                report = import_file(path, self.manager.settings.recordings, options, progress)
+                with self._lock:
+                    if job.cancelled:
+                        return
+                    job.state = "importing"
+                    job.process = process = ImportProcess(
+                        path,
+                        recordings,
+                        name,
+                        job.folder,
+                        job.format,
+                        form.mapping,
+                        form.origin,
+                        form.dock,
+                    )
+                log.info("import started", extra={"job": job.id, "pid": process.pid})
+                try:
+                    report = process.result(progress)
+                finally:
+                    peak = round(process.peak / MiB)
+                    log.info("import ended", extra={"job": job.id, "peak_mib": peak})
+            if job.cancelled:
+                return
             self._register(job, report)
+            done = True
             job.report, job.fraction = report, 1.0
             job.decoded = report["messages"]["decoded"]
             job.state = "done"
+        except ImportDiedError as exc:
+            if not job.cancelled:
+                log.warning("import died", extra={"job": job.id, "output": exc.output[-5:]})
+            self._fail(job, 500, "internal", str(exc))
         except NothingToShowError as exc:
             self._fail(job, 422, "nothing_to_show", str(exc).replace(path.name, job.file))
             job.found = exc.found
@@ -219,6 +286,9 @@ class Imports:
             log.exception("import failed", extra={"job": job.id})
             self._fail(job, 500, "internal", f"the import failed: {type(exc).__name__}")
         finally:
+            if not done:  # a killed import's partial file, or a whole one never registered
+                partial_path(recordings, name).unlink(missing_ok=True)
+                (recordings / name).unlink(missing_ok=True)
             shutil.rmtree(job.folder, ignore_errors=True)
             job.finished = time.time()
 
@@ -251,10 +321,10 @@ class Imports:
             del self.jobs[id]
 
 
-def _options(form: ImportForm) -> Any:
+def _check(form: ImportForm) -> None:
+    """The options as the import's process will read them: a bad one is a 422 now."""
     from pydantic import ValidationError
 
-    from uuvtwin.imports.build import Options
     from uuvtwin.imports.csv_table import Mapping
     from uuvtwin.imports.readers import IMPORTABLE
     from uuvtwin.imports.scene import parse_dock, parse_origin
@@ -264,16 +334,18 @@ def _options(form: ImportForm) -> Any:
             "invalid", f"format {form.format!r}: the formats are {', '.join(IMPORTABLE)}", 422
         )
     try:
-        mapping = None if not form.mapping else Mapping.model_validate_json(form.mapping)
-        origin = parse_origin(form.origin) if form.origin else None
-        dock = parse_dock(form.dock) if form.dock else None
+        if form.mapping:
+            Mapping.model_validate_json(form.mapping)
+        if form.origin:
+            parse_origin(form.origin)
+        if form.dock:
+            parse_dock(form.dock)
     except ValidationError as exc:
         first = exc.errors()[0]
         where = ".".join(str(p) for p in first["loc"])
         raise SessionError("invalid", f"mapping.{where}: {first['msg']}", 422) from None
     except ValueError as exc:
         raise SessionError("invalid", str(exc).replace("--", ""), 422) from None
-    return Options(form.format, mapping, origin, dock)
 
 
 def _safe(name: str) -> str:

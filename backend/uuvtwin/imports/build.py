@@ -252,11 +252,10 @@ def import_file(
     else:
         start_ns = path.stat().st_mtime_ns
         report.note("the log's clock has no date: t = 0 is the file's modification time")
-    stem = "".join(c if c.isalnum() or c in "-_" else "-" for c in path.stem)[:60] or "log"
-    name = name or f"import-{secrets.token_hex(4)}-{stem}.mcap"
+    name = name or recording_name(path)
     recordings.mkdir(parents=True, exist_ok=True)
     final = recordings / name
-    partial = recordings / f".{name}.part"
+    partial = partial_path(recordings, name)
     try:
         span = _write(partial, name, path, fmt, options, origin, start_ns, t0, head, stream, report)
     except BaseException:
@@ -275,6 +274,18 @@ def import_file(
         },
         "origin": {"latitude": origin.lat, "longitude": origin.lon},
     }
+
+
+def recording_name(path: Path) -> str:
+    """A new recording's file name, made from the log's."""
+    stem = "".join(c if c.isalnum() or c in "-_" else "-" for c in path.stem)[:60] or "log"
+    return f"import-{secrets.token_hex(4)}-{stem}.mcap"
+
+
+def partial_path(recordings: Path, name: str) -> Path:
+    """Where the recording ``name`` is written until it is whole (a hidden file: a killed
+    import leaves only this behind)."""
+    return recordings / f".{name}.part"
 
 
 def _origin(head: list[Timed]) -> Origin | None:

@@ -1,5 +1,9 @@
 """``uuvtwin import FILE``: a field log made into a recording, and one JSON report on stdout
-(a progress bar on stderr when it is a terminal)."""
+(a progress bar on stderr when it is a terminal, or JSON lines with ``--json-progress``).
+
+``python -m uuvtwin.imports.cli import ...`` is the same command without the rest of the
+command line's imports: the server's import jobs run it as a child process
+(:mod:`uuvtwin.imports.child`)."""
 
 import argparse
 import json
@@ -22,7 +26,9 @@ REPO = Path(__file__).resolve().parents[3]
 
 
 def _recordings(args: argparse.Namespace) -> Path:
-    # as ``uuvtwin serve``: DIR/recordings, or the repository's recordings/ by default
+    # as ``uuvtwin serve``: --recordings, else DIR/recordings, else the repository's recordings/
+    if getattr(args, "recordings", None):
+        return Path(args.recordings)
     return Path(args.data) / "recordings" if args.data else REPO / "recordings"
 
 
@@ -56,10 +62,33 @@ def _run(args: argparse.Namespace, progress: Progress | None) -> dict[str, Any]:
     path = Path(args.file)
     if not path.exists():
         raise ValueError(f"no file {path}")
-    return import_file(path, recordings, _options(args), progress)
+    name = args.name
+    if name is not None and (Path(name).name != name or not name.endswith(".mcap")):
+        raise ValueError(f"--name {name!r}: a file name ending in .mcap")
+    if name is not None and (recordings / name).exists():
+        raise ValueError(f"--name {name}: {recordings} has a recording of that name")
+    options = _options(args)
+    try:
+        return import_file(path, recordings, options, progress, name)
+    except UnreadableLogError:
+        raise
+    except ValueError as exc:
+        # a damaged file's last word (a decoder's, the recorder's): a report, as the server
+        # answers it with a 422
+        raise UnreadableLogError(str(exc)) from exc
+
+
+def _json_lines(phase: str, fraction: float, decoded: int) -> None:
+    # flushed a step at a time for the program reading them; once that program is gone the
+    # write raises BrokenPipeError, which ends the import (its partial file removed)
+    step = {"phase": phase, "fraction": fraction, "decoded": decoded}
+    sys.stderr.write(json.dumps(step) + "\n")
+    sys.stderr.flush()
 
 
 def _with_bar(args: argparse.Namespace) -> dict[str, Any]:
+    if args.json_progress:
+        return _run(args, _json_lines)
     if not sys.stderr.isatty():
         return _run(args, None)
     from rich.console import Console
@@ -135,6 +164,13 @@ def add_import_command(sub: "argparse._SubParsersAction[argparse.ArgumentParser]
     imp.add_argument("--origin", metavar="LAT,LON", help="degrees: the local NED frame's origin")
     imp.add_argument("--dock", metavar="LAT,LON,DEPTH,HEADING_DEG", help="the surveyed dock entry")
     imp.add_argument("--data", metavar="DIR", help="writes into DIR/recordings (as serve --data)")
+    imp.add_argument("--recordings", metavar="DIR", help="writes into DIR (as serve --recordings)")
+    imp.add_argument("--name", metavar="NAME.mcap", help="the recording's file name")
+    imp.add_argument(
+        "--json-progress",
+        action="store_true",
+        help='a JSON line a step on stderr ({"phase", "fraction", "decoded"}), not a bar',
+    )
     imp.add_argument(
         "--rebuild", metavar="NAME", help="import a recording's attached original again"
     )
@@ -159,3 +195,18 @@ def add_import_command(sub: "argparse._SubParsersAction[argparse.ArgumentParser]
     comp.add_argument("--text", action="store_true", help="a table instead of JSON")
     comp.add_argument("--data", metavar="DIR", help="recordings by name from DIR/recordings")
     comp.set_defaults(func=cmd_compare)
+
+
+def main(argv: list[str] | None = None) -> int:
+    top = argparse.ArgumentParser(prog="python -m uuvtwin.imports.cli")
+    add_import_command(top.add_subparsers(required=True))
+    args = top.parse_args(argv)
+    try:
+        return int(args.func(args))
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
