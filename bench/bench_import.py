@@ -14,8 +14,10 @@ Run from backend/:  ``uv run --frozen python ../bench/bench_import.py [--mb 16]
 - nmea: GGA, RMC, HDT, PASHR and PNORBT7 lines (bench_decoders' messages) repeated; the
   reader, against ``pynmea2.parse`` of each line.
 - memory: ``uuvtwin serve`` on 127.0.0.1, the .tlog of ``--memory-mb`` streamed to
-  ``POST /api/recordings``, the job polled to its end; the server's peak resident set
-  (VmHWM) and its resident set before the upload.
+  ``POST /api/recordings``, the job polled to its end; the server's resident set before the
+  upload, sampled each second while it imports, and its peak (VmHWM); the import's child
+  process (its pid from the server's log) sampled alike, and its peak (``ru_maxrss``, which
+  the server logs when the child ends).
 
 Rates are of CPU time (one core's work on a shared machine), best of 3 for the readers and
 pymavlink.
@@ -23,6 +25,7 @@ Target (issue 11): >= 50 MB/s for MAVLink and NMEA; < 300 MB resident importing 
 """
 
 import argparse
+import contextlib
 import http.client
 import json
 import random
@@ -179,6 +182,14 @@ def multipart(path: Path, boundary: str) -> tuple[Iterator[bytes], int]:
     return body(), len(head) + path.stat().st_size + len(tail)
 
 
+def logged(server: Server, message: str) -> dict[str, object] | None:
+    """The server's first log line ``message``, if it has come."""
+    for line in Path(server.log.name).read_text(errors="replace").splitlines():
+        if line.startswith("{") and f'"message": "{message}"' in line:
+            return dict(json.loads(line))
+    return None
+
+
 def memory(folder: Path, size: float) -> None:
     tlog = folder / "big.tlog"
     write_tlog(tlog, size)
@@ -202,22 +213,35 @@ def memory(folder: Path, size: float) -> None:
         uploaded = time.monotonic() - t0
         assert answer.status == 202, started
         path = f"/api/imports/{started['job']['id']}"
-        sampled = 0.0
+        sampled = child_sampled = 0.0
+        child: int | None = None
         while True:
             _, job = server.request("GET", path, token=started["owner_token"])
             sampled = max(sampled, status_kb(pid, "VmRSS") / 1024)
+            if child is None and (line := logged(server, "import started")) is not None:
+                child = int(str(line["pid"]))
+            if child is not None:
+                # once ended it has no status (or, a zombie, no VmRSS)
+                with contextlib.suppress(OSError, KeyError):
+                    child_sampled = max(child_sampled, status_kb(child, "VmRSS") / 1024)
             if job["state"] in ("done", "failed"):
                 break
             time.sleep(1.0)
         took = time.monotonic() - t0
         hwm = status_kb(pid, "VmHWM") / 1024
         after = status_kb(pid, "VmRSS") / 1024
+        ended = logged(server, "import ended")
     finally:
         server.stop()
     print(f"memory: {mb:.0f} MB .tlog uploaded in {uploaded:.0f} s, imported in {took:.0f} s")
     print(f"  job {job['state']}: {job['decoded']} messages decoded")
     print(f"  server resident before {before:.0f} MB, peak (VmHWM) {hwm:.0f} MB")
     print(f"  sampled each second while importing: at most {sampled:.0f} MB; after {after:.0f} MB")
+    peak = ended["peak_mib"] if ended is not None else "?"
+    print(
+        f"  the import's child (pid {child}): sampled at most {child_sampled:.0f} MB, "
+        f"peak {peak} MB"
+    )
     print(f"  target < {TARGET_RSS_MB:.0f} MB: {'met' if hwm < TARGET_RSS_MB else 'NOT met'}")
 
 
