@@ -6,6 +6,11 @@ import type { ControlRequest, Event, SessionInfo } from "./protocol";
 import { formatClock } from "./format";
 import { h, s, setText, clear } from "./dom";
 
+/** ms a seek's time stays on the scrubber at most while its frame is awaited. */
+const SEEK_HOLD_MS = 3000;
+/** s: a frame this close to a seek's time is its answer. */
+const SEEK_NEAR = 0.05;
+
 /** Small stroke icons: glyphs like ⏭ are missing from many system fonts. */
 function icon(kind: "play" | "pause" | "step" | "restart"): SVGSVGElement {
   const paths: Record<string, string> = {
@@ -58,6 +63,9 @@ export class Timeline {
   private info: SessionInfo | null = null;
   private t = 0;
   private scrubbing = false;
+  /** The time a seek asked for, shown on the scrubber until a frame there comes (or
+   *  SEEK_HOLD_MS pass): the frames of before would put it back where it was. */
+  private seeking: { t: number; since: number } | null = null;
 
   constructor(opts: TimelineOptions) {
     this.play = h("button", { class: "tl-btn", "data-testid": "play-pause", title: "pause or resume", "aria-label": "pause or resume" }, icon("pause"));
@@ -100,7 +108,9 @@ export class Timeline {
       });
       this.scrub.addEventListener("change", () => {
         this.scrubbing = false;
-        void opts.control({ action: "seek", t: Number(this.scrub.value) });
+        const t = Number(this.scrub.value);
+        this.seeking = { t, since: performance.now() };
+        void opts.control({ action: "seek", t });
       });
     }
     const logToggle = h("button", { class: "tl-btn tl-log-btn", "data-testid": "events-button", title: "event log" }, "Events");
@@ -156,7 +166,9 @@ export class Timeline {
     const f = Math.min(1, Math.max(0, t / d));
     this.progress.style.width = `${(f * 100).toFixed(3)}%`;
     this.head.style.left = `${(f * 100).toFixed(3)}%`;
-    if (!this.scrubbing) {
+    const held = this.seeking;
+    if (held && (Math.abs(t - held.t) < SEEK_NEAR || performance.now() - held.since > SEEK_HOLD_MS)) this.seeking = null;
+    if (!this.scrubbing && !this.seeking) {
       this.scrub.value = String(t);
       setText(this.clock, `${formatClock(t)} / ${formatClock(this.info?.duration ?? null)}`);
     }
