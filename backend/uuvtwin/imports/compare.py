@@ -2,8 +2,9 @@
 and heading minus A's over A's course, matched by time since start or by distance to the
 dock. The paper's Mode 2: where a field run leaves the model before the next test.
 
-Each recording's pose is the one its dials show: the truth of a simulation, the estimate
-of a log. Positions are compared on the earth: B's latitude/longitude are put in A's local
+Each recording's pose is its truth where it has one (a simulation), else its estimate (a
+log has none): a simulation is compared where the vehicle was, not where its navigation
+thought it was, which is what its dials show. Positions are compared on the earth: B's latitude/longitude are put in A's local
 NED frame, so two recordings with different origins still compare; where a frame has no
 latitude/longitude its own NED position is taken (the frames are then assumed to share an
 origin, and the summary says so).
