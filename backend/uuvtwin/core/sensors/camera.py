@@ -28,8 +28,9 @@ as the paper's does (Sec. 4.1).
 signal is at least ``ROI_EPSILON`` DN above the background. Everywhere else the background is
 uniform, and its pixels are drawn from their exact 8-bit distribution (rounded, clipped
 Gaussian) by inverse-CDF lookup of a 16-bit uniform per pixel (of which most pixels need
-only the high byte: one compiled pass looks the high bytes up and lists the few pixels that
-need their low byte too), several times faster than drawing a normal per pixel. Probabilities
+only the high byte: compiled passes look the high bytes up, by comparing them with the few
+cells where the DN steps up, 32 or 64 pixels at a time, and list the few pixels that need
+their low byte too), several times faster than drawing a normal per pixel. Probabilities
 below 2⁻¹⁶ per pixel are lost that way, i.e. the Gaussian's tails beyond ≈ 4.3 σ; a real
 sensor's tails are not Gaussian anyway. The normals of the region of interest and of the
 snow's pixels have the same resolution: the 2¹⁶ equally likely quantiles of the standard
@@ -600,24 +601,107 @@ def _dn_at(steps: np.ndarray, draw: int, k: int) -> int:
     return k
 
 
+_GROUP = 8
+"""Cell bounds compared per pass of :func:`_lookup_cells`: eight, unrolled, so that the
+compiler compares 32 or 64 high bytes at once."""
+_MAX_BOUNDS = 2 * _GROUP
+"""Beyond this many steps of DN across the cells (a background spread over more than
+≈ 2 DN), the per-pixel table lookup is the faster."""
+
+
+@jit
+def _cell_bounds(first: np.ndarray, mixed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The high-byte lookup as comparisons: (the cells c − 1 for each DN that begins at cell
+    c, so that a cell's DN is cell 0's plus how many of them lie below it; the mixed cells),
+    each padded to whole groups of ``_GROUP`` (with 255, below no cell, and with a repeat of
+    a mixed cell)."""
+    span = int(first[255]) - int(first[0])
+    below = np.full(-(-span // _GROUP) * _GROUP, 255, dtype=np.uint8)
+    j = 0
+    for cell in range(1, 256):
+        for _ in range(first[cell] - first[cell - 1]):
+            below[j] = cell - 1
+            j += 1
+    cells = np.flatnonzero(mixed).astype(np.uint8)
+    padded = np.full(-(-cells.size // _GROUP) * _GROUP, cells[0] if cells.size else 0, np.uint8)
+    padded[: cells.size] = cells
+    return below, padded
+
+
+@jit
+def _count_below(high: np.ndarray, image: np.ndarray, bounds: np.ndarray) -> None:
+    """image += how many of the eight ``bounds`` lie below each high byte."""
+    b0, b1, b2, b3 = bounds[0], bounds[1], bounds[2], bounds[3]
+    b4, b5, b6, b7 = bounds[4], bounds[5], bounds[6], bounds[7]
+    for i in range(high.size):
+        x = high[i]
+        image[i] += (
+            np.uint8(x > b0)
+            + np.uint8(x > b1)
+            + np.uint8(x > b2)
+            + np.uint8(x > b3)
+            + np.uint8(x > b4)
+            + np.uint8(x > b5)
+            + np.uint8(x > b6)
+            + np.uint8(x > b7)
+        )
+
+
+@jit
+def _mark_cells(high: np.ndarray, marks: np.ndarray, cells: np.ndarray) -> None:
+    """marks |= whether each high byte is one of the eight ``cells``."""
+    c0, c1, c2, c3 = cells[0], cells[1], cells[2], cells[3]
+    c4, c5, c6, c7 = cells[4], cells[5], cells[6], cells[7]
+    for i in range(high.size):
+        x = high[i]
+        marks[i] |= (
+            (x == c0) | (x == c1) | (x == c2) | (x == c3) | (x == c4) | (x == c5) | (x == c6)
+        ) | (x == c7)
+
+
 @jit
 def _lookup_cells(high: np.ndarray, steps: np.ndarray, image: np.ndarray, at: np.ndarray) -> int:
     """Each pixel's DN from the high byte of its 16-bit draw, into ``image``: a cell (a high
     byte, 2⁸ draws) holds one DN, except the few that hold a step; the indices of the pixels
-    that fell in one of those go to ``at``, and their count is returned."""
+    that fell in one of those go to ``at``, in order, and their count is returned.
+
+    Unless the DN spans many cells, no table is looked up per pixel: a cell's DN is counted
+    by comparisons with the cells where the DN steps up, and the mixed cells are found by
+    comparisons too, both over 32 or 64 pixels at once. The few mixed pixels are then listed
+    eight at a time (a 64-bit word of marks), and only the words that hold one pixel by
+    pixel."""
     first = np.empty(256, dtype=np.uint8)
-    mixed = np.empty(256, dtype=np.int64)
+    mixed = np.empty(256, dtype=np.uint8)
     k = 0
     for cell in range(256):
         k = _dn_at(steps, cell << 8, k)
         first[cell] = k
         mixed[cell] = _dn_at(steps, (cell << 8) | 0xFF, k) != k
     m = 0
-    for i in range(high.size):  # no branch: a mixed cell is a random few % of the pixels
-        cell = high[i]
-        image[i] = first[cell]
-        at[m] = i
-        m += mixed[cell]
+    if int(first[255]) - int(first[0]) > _MAX_BOUNDS:
+        for i in range(high.size):  # no branch: a mixed cell is a random few % of the pixels
+            cell = high[i]
+            image[i] = first[cell]
+            at[m] = i
+            m += int(mixed[cell])
+        return m
+    below, cells = _cell_bounds(first, mixed)
+    image[:] = first[0]
+    for g in range(0, below.size, _GROUP):
+        _count_below(high, image, below[g : g + _GROUP])
+    marks = np.zeros(-(-high.size // 8) * 8, dtype=np.uint8)
+    for g in range(0, cells.size, _GROUP):
+        _mark_cells(high, marks[: high.size], cells[g : g + _GROUP])
+    words = marks.view(np.uint64)
+    marked = np.empty(words.size, dtype=np.int64)
+    n = 0
+    for j in range(words.size):  # no branch: a word holds a mixed pixel at random
+        marked[n] = j
+        n += words[j] != 0
+    for j in marked[:n]:
+        for i in range(8 * j, 8 * j + 8):
+            at[m] = i
+            m += int(marks[i])
     return m
 
 

@@ -48,7 +48,9 @@ wait for the last; Otsu's search over the 256 bins is OpenCV's, step for step, s
 threshold is the one ``cv2.threshold`` returns (tested). After OpenCV's smoothing, one
 compiled pass over the smoothed frame (:func:`_scan`) rounds it to 8 bits as
 ``cv2.convertScaleAbs`` does, counts Otsu's histogram and finds the occupied rows and columns,
-where five passes (rounding, histogram, comparison, two maxima) did the same (tested).
+where five passes (rounding, histogram, comparison, two maxima) did the same (tested); the
+histogram's bins of the background, where nearly every pixel falls, are counted there by
+comparisons over 64 pixels at once rather than one pixel at a time.
 
 Pixel coordinates are OpenCV's: pixel (u, v) = (column, row), its centre at the integers,
 so the image centre is ((W − 1)/2, (H − 1)/2).
@@ -106,24 +108,61 @@ def _histogram(image: np.ndarray) -> np.ndarray:
     return parts.sum(axis=0)
 
 
+_WINDOW = 8
+"""Bins of the smoothed background counted by comparisons in :func:`_scan`."""
+
+
 @jit
 def _scan(smooth: np.ndarray, floor: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """One pass over the smoothed frame: the histogram of its values rounded to 8 bits (to
     the nearest, ties to even, saturated: as ``cv2.convertScaleAbs`` rounds a frame that is
     never negative), and which rows and which columns hold a pixel above ``floor``. Row by
-    row, in loops the compiler vectorises (the rounding, the count above the floor) but for
-    the histogram's, eight histograms as in :func:`_histogram`."""
+    row, in loops the compiler vectorises.
+
+    Almost every smoothed pixel falls in the few bins of the background, a window of
+    ``_WINDOW`` bins around the first row's most common one: those are counted per column by
+    comparisons, 64 pixels at a time, in 8-bit counters added up every 255 rows. Only a row
+    with a pixel outside the window (the light, the snow) counts those one by one."""
     h, w = smooth.shape
-    parts = np.zeros((8, 256), dtype=np.int64)
+    counts = np.zeros(256, dtype=np.int64)
+    near = np.zeros((_WINDOW, w), dtype=np.uint8)
     rows = np.zeros(h, dtype=np.bool_)
     cols = np.zeros(w, dtype=np.bool_)
     bins = np.empty(w, dtype=np.uint8)
+    lo = last = np.uint8(0)  # the window's first and last bin
+    pending = 0
     for r in range(h):
         line = smooth[r]
         for c in range(w):
             bins[c] = np.uint8(min(max(np.rint(line[c]), 0.0), 255.0))
-        for c in range(w):
-            parts[c & 7, bins[c]] += 1
+        if r == 0:
+            for c in range(w):
+                counts[bins[c]] += 1
+            first = min(max(int(np.argmax(counts)) - _WINDOW // 2 + 1, 0), 256 - _WINDOW)
+            lo, last = np.uint8(first), np.uint8(first + _WINDOW - 1)
+        else:
+            for k in range(_WINDOW):
+                v = np.uint8(int(lo) + k)
+                near_k = near[k]
+                for c in range(w):
+                    near_k[c] = np.uint8(near_k[c] + np.uint8(bins[c] == v))
+            far = 0
+            for c in range(w):
+                far += (bins[c] < lo) | (bins[c] > last)
+            if far:
+                for c in range(w):
+                    if bins[c] < lo or bins[c] > last:
+                        counts[bins[c]] += 1
+            pending += 1
+        if pending == 255 or (r == h - 1 and pending):
+            for k in range(_WINDOW):
+                near_k = near[k]
+                total = 0
+                for c in range(w):
+                    total += int(near_k[c])
+                    near_k[c] = 0
+                counts[int(lo) + k] += total
+            pending = 0
         above = 0
         for c in range(w):
             above += line[c] > floor
@@ -132,7 +171,7 @@ def _scan(smooth: np.ndarray, floor: float) -> tuple[np.ndarray, np.ndarray, np.
             for c in range(w):
                 if line[c] > floor:
                     cols[c] = True
-    return parts.sum(axis=0), rows, cols
+    return counts, rows, cols
 
 
 @jit
