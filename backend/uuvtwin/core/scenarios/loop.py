@@ -6,6 +6,7 @@ from typing import NamedTuple
 import numpy as np
 
 from uuvtwin.core._jit import jit, jit_inline
+from uuvtwin.core.borrowed import borrowed
 from uuvtwin.core.control.autopilot import Autopilot, autopilot_step
 from uuvtwin.core.control.guidance import Path, carrot, path_point, project
 from uuvtwin.core.control.pid import ssa
@@ -257,6 +258,8 @@ def fly(world: World, carried: Carried, rows: Rows, k_begin: int, k_end: int) ->
     """Steps k_begin..k_end-1 in place; row k of the outputs holds the state at t = k dt,
     the command applied from then and the target point. Returns the next k, which is less
     than k_end when the vehicle crossed the dock's entry plane (that state is row k)."""
+    # the caller holds them through the call: the loop moves no reference counts
+    world, carried, rows = borrowed(world), borrowed(carried), borrowed(rows)
     m, ocean, path, ap, law = world.model, world.ocean, world.path, world.autopilot, world.law
     currents, dt, wave_steps = world.currents, world.dt, world.wave_steps
     x, pid, g, faults = carried.x, carried.pid, carried.g, carried.faults

@@ -14,6 +14,7 @@ from typing import NamedTuple
 import numpy as np
 
 from uuvtwin.core._jit import jit, jit_inline
+from uuvtwin.core.borrowed import borrowed
 from uuvtwin.core.faults import (
     S_DEPTH,
     S_DVL,
@@ -161,6 +162,9 @@ def fly_navigated(
     message is due at step k (the caller fuses it and calls again from k, with
     ``camera_done`` = k: the step whose message is fused, which a call that merely starts
     at a message's step has not)."""
+    # the caller holds them through the call: the loop moves no reference counts
+    world, suite, nav, mem = borrowed(world), borrowed(suite), borrowed(nav), borrowed(mem)
+    carried, rows = borrowed(carried), borrowed(rows)
     m, ocean, seabed, path, ap = world.model, world.ocean, world.seabed, world.path, world.autopilot
     law, currents, dt, wave_steps = world.law, world.currents, world.dt, world.wave_steps
     x, pid, g, faults = carried.x, carried.pid, carried.g, carried.faults
