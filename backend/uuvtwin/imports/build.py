@@ -7,7 +7,9 @@ frames inside them. The original file goes into the recording as an attachment (
 options used), so that :func:`rebuild` can redo the import when the decoders improve.
 """
 
+import bisect
 import heapq
+import itertools
 import json
 import math
 import os
@@ -19,8 +21,10 @@ import zlib
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
+import numpy as np
+import orjson
 from mcap.opcode import Opcode
 from mcap.records import AttachmentIndex
 
@@ -32,12 +36,13 @@ from uuvtwin.imports.detect import detect
 from uuvtwin.imports.report import NothingToShowError, Report, UnreadableLogError
 from uuvtwin.imports.scene import scene
 from uuvtwin.imports.topics import Timed
-from uuvtwin.io.protocol import Event, Frame, Hello
+from uuvtwin.io.protocol import Event, Hello
 from uuvtwin.io.recording import Recorder
 from uuvtwin.live.frames import Dock, FrameBuilder
 
 FRAME_RATE = 10.0
 """Hz, frames of an import on the log's time axis"""
+PERIOD = 1.0 / FRAME_RATE
 GAP = 1.0
 """s without a reading that is an event on the timeline"""
 REORDER = 2.0
@@ -55,6 +60,8 @@ HEAD = 5000
 MEDIA_TYPE = "application/octet-stream"
 META = "uuvtwin.import"
 """the metadata record that says how the recording was imported"""
+COLUMNS = ("tlog",)
+"""formats whose reader gives columns: their readings never become objects"""
 
 Progress = Callable[[str, float, int], None]
 """(phase, fraction of the file read, messages decoded so far)"""
@@ -234,19 +241,38 @@ def import_file(
     options = options or Options()
     fmt = options.format or detect(path)
     report = Report(fmt)
+    if fmt in COLUMNS:
+        try:
+            return _import(path, recordings, options, fmt, report, progress, name)
+        except _DisorderedError:
+            # out of time order, or a damaged time: the readings one by one put it right
+            report = Report(fmt)
+    return _import(path, recordings, options, fmt, report, progress, name, columns=False)
+
+
+def _import(
+    path: Path,
+    recordings: Path,
+    options: Options,
+    fmt: str,
+    report: Report,
+    progress: Progress | None,
+    name: str | None,
+    columns: bool = True,
+) -> dict[str, Any]:
     report.bytes_total = _size(path)
     step = (lambda f: progress("decoding", f, report.decoded)) if progress is not None else None
-    stream = _ordered(readers.read(path, fmt, report, step, options.mapping), report)
-    head: list[Timed] = []
-    for item in stream:
-        head.append(item)
-        if "latitude" in item[1].values or len(head) >= HEAD:
-            break
-    if not head:
-        found = report.topics or {k: "message" for k in report.kinds}
-        raise NothingToShowError(path.name, found)
-    origin = options.origin or _origin(head) or DEFAULT_ORIGIN
-    t0 = head[0][0]
+    source: _Source
+    if columns:
+        source = _TlogColumns(path, report, step)
+    else:
+        source = _Readings(readers.read(path, fmt, report, step, options.mapping), report)
+    found = source.head()
+    if found is None:
+        found_topics = report.topics or {k: "message" for k in report.kinds}
+        raise NothingToShowError(path.name, found_topics)
+    t0, origin = found
+    origin = options.origin or origin or DEFAULT_ORIGIN
     if t0 > 1e9:  # after 2001: a real date
         start_ns = round(t0 * 1e9)
     else:
@@ -257,7 +283,7 @@ def import_file(
     final = recordings / name
     partial = partial_path(recordings, name)
     try:
-        span = _write(partial, name, path, fmt, options, origin, start_ns, t0, head, stream, report)
+        span = _write(partial, name, path, fmt, options, origin, start_ns, t0, source)
     except BaseException:
         partial.unlink(missing_ok=True)
         raise
@@ -295,6 +321,204 @@ def _origin(head: list[Timed]) -> Origin | None:
     return None
 
 
+class _DisorderedError(Exception):
+    """A log read as columns whose times are not in order: it is read again one by one."""
+
+
+class _Timeline:
+    """Frames at ``k / FRAME_RATE`` on the log's time axis (never a sum of periods, which
+    drifts below the reading it should hold), into the recording; a gap of more than
+    :data:`GAP` between two readings is an event, with no frames inside it."""
+
+    def __init__(
+        self, recorder: "_ImportRecorder", frames: FrameBuilder, start_ns: int, t0: float
+    ) -> None:
+        self.recorder, self.frames, self.start_ns, self.t0 = recorder, frames, start_ns, t0
+        self.k = 0
+        """the next frame's number"""
+        self.last: float | None = None
+        """s, the last reading's time on the axis"""
+        self.span = _Span()
+
+    def frame(self) -> None:
+        t = self.k * PERIOD
+        frame = self.frames.frame(t, self.t0 + t)
+        frame["log_time"] = self.start_ns + round(t * 1e9)
+        frame["wall_time"] = None  # a log's frames were made by no server
+        # made to the protocol by the frame builder (its tests hold it to the schema): no
+        # model checks each one again, as a live session records its frames
+        self.recorder.write_frame_json(frame, orjson.dumps(frame))
+        self.k += 1
+
+    def emit(self, until: float) -> None:
+        while self.k * PERIOD <= until:
+            self.frame()
+
+    def reading(self, t: float) -> None:
+        """A reading at ``t`` comes: the frames before it, or the gap to it."""
+        last = self.last
+        if last is not None and t - last > GAP:
+            self.gap(t)
+        elif last is not None:
+            self.emit(t - TIME_RESOLUTION)
+        self.arrived(t)
+
+    def arrived(self, t: float) -> None:
+        self.last = t
+        if self.span.first is None:
+            self.span.first = t
+
+    def gap(self, t: float) -> None:
+        last = self.last
+        assert last is not None
+        self.emit(last)
+        self.span.gaps.append((last, t))
+        ns = self.start_ns + round(last * 1e9)
+        text = f"no data for {t - last:.1f} s"
+        event = {"t": last, "log_time": ns, "kind": "gap", "message": text}
+        event["data"] = {"from": last, "to": t}
+        self.recorder.write_event(Event.model_validate(event))
+        self.k = math.ceil((t - TIME_RESOLUTION) / PERIOD)
+
+    def end(self) -> _Span:
+        if self.last is not None:
+            self.emit(self.last)
+        self.span.last = self.last
+        return self.span
+
+
+class _Source(Protocol):
+    def head(self) -> tuple[float, Origin | None] | None:
+        """The log's first time (s since the Unix epoch) and the origin its first readings
+        give; None: the log has no reading."""
+
+    def write(self, line: _Timeline) -> None:
+        """All the readings into the frame builder, the frames and gaps as they come."""
+
+
+class _Readings:
+    """A reader's readings one by one, in time order (:func:`_ordered`)."""
+
+    def __init__(self, stream: Iterator[Timed], report: Report) -> None:
+        self.stream = _ordered(stream, report)
+        self.first: list[Timed] = []
+
+    def head(self) -> tuple[float, Origin | None] | None:
+        for item in self.stream:
+            self.first.append(item)
+            if "latitude" in item[1].values or len(self.first) >= HEAD:
+                break
+        return (self.first[0][0], _origin(self.first)) if self.first else None
+
+    def write(self, line: _Timeline) -> None:
+        for t_abs, r in _chain(self.first, self.stream):
+            line.reading(t_abs - line.t0)
+            line.frames.add(r, t_abs)
+
+
+class _TlogColumns:
+    """A .tlog's readings as the reader's columns, a batch at a time, fed to the frame
+    builder a run at a time (:meth:`FrameBuilder.feed`): no object a message. The .tlog's
+    times are the ground station's, in order: a log whose times go back, or jump by more
+    than :data:`JUMP`, raises :class:`_DisorderedError` (the readings one by one then put it in
+    order or drop the damaged times, as for every other format)."""
+
+    def __init__(self, path: Path, report: Report, step: Callable[[float], None] | None) -> None:
+        from uuvtwin.imports import tlog
+
+        self.batches = (_batch(b) for b in tlog.batches(path, report, step) if b)
+        self.first: list[_Batch] = []
+        self.previous: float | None = None
+
+    def _checked(self, run: "_Batch") -> "_Batch":
+        times = run.times
+        before = times[0] if self.previous is None else self.previous
+        steps = np.diff(times, prepend=before)
+        if (steps < 0).any() or (steps > JUMP).any():
+            raise _DisorderedError
+        self.previous = float(times[-1])
+        return run
+
+    def head(self) -> tuple[float, Origin | None] | None:
+        seen = 0
+        for run in self.batches:
+            self.first.append(self._checked(run))
+            at, origin = run.first_position()
+            if at is not None and seen + at < HEAD:
+                return float(self.first[0].times[0]), origin
+            seen += len(run.times)
+            if seen >= HEAD:
+                break
+        return (float(self.first[0].times[0]), None) if self.first else None
+
+    def write(self, line: _Timeline) -> None:
+        frames = line.frames
+        for run in itertools.chain(self.first, map(self._checked, self.batches)):
+            frames.feed(run.groups, run.times)
+            t = run.times - line.t0
+            triggers = (t - TIME_RESOLUTION).tolist()
+            steps = np.diff(t, prepend=t[0] if line.last is None else line.last)
+            starts = [0, *np.flatnonzero(steps > GAP).tolist(), len(t)]
+            period = PERIOD
+            for a, b in itertools.pairwise(starts):
+                if a == b:
+                    continue
+                lo = a
+                if line.last is None or steps[a] > GAP:
+                    if line.last is not None:
+                        frames.advance(a)
+                        line.gap(float(t[a]))
+                    line.arrived(float(t[a]))
+                    lo = a + 1
+                # frame k comes before the first reading at or after k / rate (+ resolution)
+                while (i := bisect.bisect_left(triggers, line.k * period, lo, b)) < b:
+                    frames.advance(i)
+                    line.frame()
+                    lo = i
+                line.arrived(float(t[b - 1]))
+            frames.advance(len(t))
+
+
+@dataclass
+class _Batch:
+    """A batch of a .tlog's readings: its columns at their positions in the stream's
+    order, and each position's time."""
+
+    groups: list[tuple[np.ndarray, Any]]
+    times: np.ndarray
+
+    def first_position(self) -> tuple[int | None, Origin | None]:
+        """Where the first reading with a latitude is, and the origin it gives if valid."""
+        best: tuple[int, Any, int] | None = None
+        for at, c in self.groups:
+            if "latitude" not in c.values:
+                continue
+            rows = np.flatnonzero(c.present.get("latitude", np.ones(len(at), dtype=bool)))
+            if len(rows) and (best is None or at[rows[0]] < best[0]):
+                best = (int(at[rows[0]]), c, int(rows[0]))
+        if best is None:
+            return None, None
+        first, c, row = best
+        if c.valid is not None and not c.valid[row]:
+            return first, None
+        lat, lon = c.values["latitude"][row], c.values["longitude"][row]
+        return first, Origin(float(lat), float(lon), 0.0)
+
+
+def _batch(batch: list[tuple[np.ndarray, Any]]) -> _Batch:
+    """A reader's batch (per kind: times and columns) in the stream's order."""
+    order = np.concatenate([c.order for _, c in batch])
+    sort = np.argsort(order, kind="stable")
+    position = np.empty(len(order), dtype=np.int64)
+    position[sort] = np.arange(len(order))
+    times = np.concatenate([t for t, _ in batch])[sort]
+    groups, start = [], 0
+    for _, c in batch:
+        groups.append((position[start : start + len(c.order)], c))
+        start += len(c.order)
+    return _Batch(groups, times)
+
+
 def _write(
     partial: Path,
     name: str,
@@ -304,9 +528,7 @@ def _write(
     origin: Origin,
     start_ns: int,
     t0: float,
-    head: list[Timed],
-    stream: Iterator[Timed],
-    report: Report,
+    source: _Source,
 ) -> _Span:
     hello = make_hello(name, path.name, fmt, origin, options.dock, start_ns)
     distances = dict(
@@ -317,44 +539,11 @@ def _write(
         )
     )
     frames = FrameBuilder(origin, options.dock, ModeSettings(**distances))
-    span = _Span()
-    period = 1.0 / FRAME_RATE
     with _ImportRecorder(partial, start_ns, flush_interval=5.0) as recorder:
         recorder.write_hello(hello)
-        k = 0
-        """the next frame's number: frames at k / FRAME_RATE (never a sum of periods, which
-        drifts below the reading it should hold)"""
-        last: float | None = None
-
-        def emit(until: float) -> None:
-            nonlocal k
-            while k * period <= until:
-                t = k * period
-                ns = start_ns + round(t * 1e9)
-                frame = frames.frame(t, t0 + t) | {"log_time": ns}
-                recorder.write_frame(Frame.model_validate(frame))
-                k += 1
-
-        for t_abs, r in _chain(head, stream):
-            t = t_abs - t0
-            if last is not None and t - last > GAP:
-                emit(last)
-                span.gaps.append((last, t))
-                ns = start_ns + round(last * 1e9)
-                text = f"no data for {t - last:.1f} s"
-                event = {"t": last, "log_time": ns, "kind": "gap", "message": text}
-                event["data"] = {"from": last, "to": t}
-                recorder.write_event(Event.model_validate(event))
-                k = math.ceil((t - TIME_RESOLUTION) / period)
-            elif last is not None:
-                emit(t - TIME_RESOLUTION)
-            frames.add(r, t_abs)
-            last = t
-            if span.first is None:
-                span.first = t
-        if last is not None:
-            emit(last)
-        span.last = last
+        line = _Timeline(recorder, frames, start_ns, t0)
+        source.write(line)
+        span = line.end()
         _keep_original(recorder, path, options, start_ns)
     return span
 

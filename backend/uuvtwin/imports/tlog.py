@@ -11,7 +11,7 @@ ground station's, for every message: the autopilot's own clocks are not on one a
 
 import contextlib
 import mmap
-import re
+import os
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
@@ -37,7 +37,9 @@ BATCH = 1 << 18
 ~40 times its size (a 40 MB import peaked 99 MB over the app with 1 MiB, 69 MB with this)"""
 JUMP_US = 86_400_000_000
 """µs: a time a day away from the last one is damage, not a record"""
-_MAGIC = re.compile(rb"[\xfd\xfe]")
+_MAGICS = (bytes([MAVLINK_V1]), bytes([MAVLINK_V2]))
+_WINDOW = 1 << 20
+"""bytes searched for a magic byte at once"""
 
 
 def _plausible(us: int, last: int | None) -> bool:
@@ -95,7 +97,7 @@ def batches(path: Path, report: Report, progress: Progress | None = None) -> Ite
             return
         data = mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ)
         try:
-            yield from _walk(data, decoder, report, progress)
+            yield from _walk(data, f.fileno(), decoder, report, progress)
         finally:
             # a kernel's first compile (in a test run) can keep its arguments a while, the
             # map's view among them: the map then goes when they do
@@ -182,6 +184,7 @@ class _Batch:
 
 def _walk(
     data: mmap.mmap,
+    fd: int,
     decoder: mavlink.Decoder,
     report: Report,
     progress: Progress | None,
@@ -243,7 +246,7 @@ def _walk(
                 report.bytes_skipped += size - pos
                 pos = size
                 break
-            resume = _next_record(data, pos + 1, last)
+            resume = _next_record(data, fd, pos + 1, last)
             report.bytes_skipped += resume - pos
             report.problem(f"byte {pos}", f"{resume - pos} bytes that are no .tlog record, skipped")
             pos = resume
@@ -255,9 +258,27 @@ def _walk(
         del view  # the map cannot close while an array looks into it
 
 
-def _next_record(data: mmap.mmap, start: int, last: int | None) -> int:
-    """The next offset from ``start`` where a plausible time precedes a MAVLink magic."""
-    for m in _MAGIC.finditer(data, start + 8):
-        if _record(data, m.start() - 8, last) is not None:
-            return m.start() - 8
-    return len(data)
+def _next_record(data: mmap.mmap, fd: int, start: int, last: int | None) -> int:
+    """The next offset from ``start`` where a plausible time precedes a MAVLink magic. The
+    magic bytes are looked for with ``find`` (memchr), a window at a time (a regular
+    expression's character class took 11 s over 2 GB of zeros), and a file's holes (zeros
+    that are not on disk, in a sparse file) are skipped without reading them."""
+    size = len(data)
+    pos = start + 8
+    while pos < size:
+        try:
+            pos = max(pos, os.lseek(fd, pos, os.SEEK_DATA))
+        except OSError:  # ENXIO: nothing but a hole to the end
+            return size
+        end = min(size, pos + _WINDOW)
+        found = []
+        for magic in _MAGICS:
+            at = data.find(magic, pos, end)
+            while at >= 0:
+                found.append(at)
+                at = data.find(magic, at + 1, end)
+        for at in sorted(found):
+            if _record(data, at - 8, last) is not None:
+                return at - 8
+        pos = end
+    return size

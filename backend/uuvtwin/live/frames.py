@@ -27,9 +27,11 @@ Units and frames as everywhere: SI, radians, NED world (from :attr:`FrameBuilder
 body.
 """
 
+import functools
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -61,6 +63,33 @@ ROV_MAV_TYPES = {12}
 frame is an ROV (BlueROV2 and its kin); MAVLink has no type for a torpedo AUV."""
 
 
+def _vehicle_of(mav_type: float) -> str | None:
+    return "rov" if int(mav_type) in ROV_MAV_TYPES else None
+
+
+@functools.lru_cache(maxsize=256)
+def holds(fused: bool, names: tuple[str, ...]) -> tuple[tuple[str, str, str], ...]:
+    """What a valid reading with the values ``names`` holds, in the order it holds them:
+    (field, the value it is taken from, where it came from). The one rule of what a reading
+    shows, for readings one by one (:meth:`FrameBuilder.add`) and as columns
+    (:meth:`FrameBuilder.feed`)."""
+    shown = FUSED if fused else SENSOR
+    have = set(names)
+    out = [(n, n, shown) for n in ("roll", "pitch", "heading", "p", "q", "r", "altitude")]
+    out = [h for h in out if h[0] in have]
+    if "depth" in have:
+        out.append(("depth", "depth", shown))
+    elif fused and "down" in have:
+        out.append(("depth", "down", FUSED))
+    out += [(n, n, SENSOR) for n in ("n", "delta_s", "delta_r") if n in have]
+    for group in (("u", "v", "w"), ("vn", "ve", "vd")):
+        if have.issuperset(group):
+            out += [(n, n, shown) for n in group]
+    if "speed" in have:
+        out.append(("speed", "speed", shown))
+    return tuple(out)
+
+
 @dataclass(frozen=True)
 class Dock:
     """A surveyed dock entry: where a live session measures its distance and mode from."""
@@ -75,7 +104,7 @@ class Dock:
     """rad, the dock's axis, clockwise from true north"""
 
 
-@dataclass
+@dataclass(slots=True)
 class Held:
     """One field's last value, when it was received and where it came from."""
 
@@ -160,6 +189,52 @@ class SensorSeen:
             self.last_valid = at
 
 
+class Columns(Protocol):
+    """One kind's readings as columns, a row each (a decoder's, e.g. ``mavlink.Columns``)."""
+
+    sensor: str
+    fused: bool
+    values: dict[str, np.ndarray]
+    """float64"""
+    present: dict[str, np.ndarray]
+    """bool, for a value that some rows do not have"""
+    valid: np.ndarray | None
+    """bool (None: every row is valid)"""
+
+
+_SOURCES = (FUSED, FILTER, SENSOR)
+
+
+class _Run:
+    """A run of readings as columns, taken by :meth:`FrameBuilder.advance`: per channel (a
+    field held, a sensor seen, ...) the last position at or before each position that feeds
+    it, and what to do with it; the position fixes, which the filter takes in order."""
+
+    def __init__(self, times: np.ndarray) -> None:
+        self.n = len(times)
+        self.times = times
+        self.cursor = 0
+        """positions before this are applied"""
+        self._has: list[np.ndarray] = []
+        self.apply: list[Callable[[int], None]] = []
+        self.lasts = np.empty((0, self.n), dtype=np.int64)
+        self.fixes: list[tuple[int, Callable[[], tuple[float, float, float]]]] = []
+        self.next_fix = 0
+
+    def channel(self, apply: Callable[[int], None]) -> np.ndarray:
+        """A new channel's mask (set True where a position feeds it)."""
+        has = np.zeros(self.n, dtype=bool)
+        self._has.append(has)
+        self.apply.append(apply)
+        return has
+
+    def close(self) -> None:
+        index = np.arange(self.n)
+        lasts = [np.maximum.accumulate(np.where(has, index, -1)) for has in self._has]
+        self.lasts = np.stack(lasts) if lasts else self.lasts
+        self.fixes.sort(key=lambda fix: fix[0])
+
+
 class FrameBuilder:
     """Readings in, frames out. ``origin``: the local NED frame's origin; without one the
     first geodetic position received becomes it (or the dock's, when one is surveyed)."""
@@ -188,6 +263,7 @@ class FrameBuilder:
         self._mode = 0
         self._fused_position_at = -math.inf
         self._filter_position_at = -math.inf
+        self._run: _Run | None = None
 
     @property
     def vehicle(self) -> str:
@@ -218,27 +294,11 @@ class FrameBuilder:
         if not reading.valid:
             return
         if "mav_type" in v:
-            self._reported_vehicle = "rov" if int(v["mav_type"]) in ROV_MAV_TYPES else None
-        shown = FUSED if reading.fused else SENSOR
-        for name in ("roll", "pitch", "heading", "p", "q", "r", "altitude"):
-            if name in v:
-                self._hold(name, v[name], received, shown)
-        if "depth" in v:
-            self._hold("depth", v["depth"], received, shown)
-        elif reading.fused and "down" in v:
-            self._hold("depth", v["down"], received, FUSED)
-        for name in ("n", "delta_s", "delta_r"):
-            if name in v:
-                self._hold(name, v[name], received, SENSOR)
-        if {"u", "v", "w"} <= v.keys():
-            for name in ("u", "v", "w"):
-                self._hold(name, v[name], received, shown)
-            self._dead_reckon(received)
-        if {"vn", "ve", "vd"} <= v.keys():
-            for name in ("vn", "ve", "vd"):
-                self._hold(name, v[name], received, shown)
-        if "speed" in v:
-            self._hold("speed", v["speed"], received, shown)
+            self._reported_vehicle = _vehicle_of(v["mav_type"])
+        for name, key, source in holds(reading.fused, tuple(v)):
+            self._hold(name, v[key], received, source)
+            if name == "w":
+                self._dead_reckon(received)
         self._position(reading, received)
 
     def _position(self, reading: Reading, at: float) -> None:
@@ -256,11 +316,9 @@ class FrameBuilder:
             return
         fix: tuple[float, float, float] | None = None
         if reading.sensor == "gps" and "latitude" in v and "longitude" in v:
-            fix = (*self._ned(v["latitude"], v["longitude"]), GPS_SIGMA)
+            fix = self._gps_fix(v["latitude"], v["longitude"])
         elif reading.sensor == "usbl" and self.dock is not None and "usbl_north" in v:
-            # the transceiver is the dock's: its fix is the vehicle relative to the dock
-            dn, de = self._dock_ned()[:2]
-            fix = (dn + v["usbl_north"], de + v["usbl_east"], USBL_SIGMA)
+            fix = self._usbl_fix(v["usbl_north"], v["usbl_east"])
         if fix is not None and self.filter.fix(*fix, at):
             self._filter_position_at = at
 
@@ -278,6 +336,161 @@ class FrameBuilder:
                 self._hold(name, value, at, FILTER)
         if self._filter_position_at > -math.inf:
             self._filter_position_at = at
+
+    def feed(self, groups: Sequence[tuple[np.ndarray, Columns]], times: np.ndarray) -> None:
+        """A run of readings in time order as columns: each group's rows are at those
+        positions of the run, ``times`` the positions' receive times (s since the Unix
+        epoch). Nothing is applied yet: :meth:`advance` applies the readings before a
+        position as :meth:`add` would have one by one, without an object a reading (the last
+        value of each field, the position fixes in order). The previous run must have been
+        advanced to its end. Body velocities, which are dead-reckoned on the attitude of
+        their instant, need :meth:`add`."""
+        if self._run is not None and self._run.cursor < self._run.n:
+            raise ValueError("the previous run of readings is not all applied")
+        run = _Run(times)
+        n = len(times)
+        held: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        seen: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        valid_at = np.ones(n, dtype=bool)
+        geo = np.zeros(n, dtype=bool)
+        lat, lon, north, east = (np.full(n, np.nan) for _ in range(4))
+        first_geodetic = n
+
+        def hold(name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+            if name not in held:
+                value, source = np.zeros(n), np.zeros(n, dtype=np.int8)
+
+                def apply(i: int) -> None:
+                    at = float(times[i])
+                    self._held[name] = Held(float(value[i]), at, _SOURCES[source[i]])
+
+                held[name] = (run.channel(apply), value, source)
+            return held[name]
+
+        def sensor(name: str) -> tuple[np.ndarray, np.ndarray]:
+            if name not in seen:
+                s = self._sensors[name]
+
+                def any_reading(i: int) -> None:
+                    s.valid, s.last = bool(valid_at[i]), float(times[i])
+
+                def valid_reading(i: int) -> None:
+                    s.last_valid = float(times[i])
+
+                seen[name] = run.channel(any_reading), run.channel(valid_reading)
+            return seen[name]
+
+        converted: dict[int, tuple[float, float]] = {}
+
+        def horizontal(i: int) -> tuple[float, float]:
+            if i not in converted:  # north and east are most often of one reading
+                converted.clear()
+                geodetic = geo[i]
+                n_e = (float(north[i]), float(east[i]))
+                converted[i] = self._ned(float(lat[i]), float(lon[i])) if geodetic else n_e
+            return converted[i]
+
+        def fused_at(i: int) -> None:
+            self._fused_position_at = float(times[i])
+
+        def fused_value(k: int, name: str) -> Callable[[int], None]:
+            return lambda i: self._hold(name, horizontal(i)[k], float(times[i]), FUSED)
+
+        fused_position = run.channel(fused_at)
+        fused_north = run.channel(fused_value(0, "north"))
+        fused_east = run.channel(fused_value(1, "east"))
+        mav_type = np.zeros(n)
+
+        def vehicle(i: int) -> None:
+            self._reported_vehicle = _vehicle_of(mav_type[i])
+
+        vehicles = run.channel(vehicle)
+        for at, c in groups:
+            valid = np.ones(len(at), dtype=bool) if c.valid is None else c.valid
+            valid_at[at] = valid
+            if c.sensor in self._sensors:
+                any_reading, valid_reading = sensor(c.sensor)
+                any_reading[at] = True
+                valid_reading[at[valid]] = True
+            varies = [k for k in c.values if k in c.present]
+            pattern = np.zeros(len(at), dtype=np.int64)
+            for bit, k in enumerate(varies):
+                pattern |= c.present[k].astype(np.int64) << bit
+            for code in np.unique(pattern[valid]).tolist():
+                rows = valid & (pattern == code)
+                names = tuple(
+                    k for k in c.values if k not in c.present or code >> varies.index(k) & 1
+                )
+                where = at[rows]
+                if "mav_type" in names:
+                    vehicles[where] = True
+                    mav_type[where] = c.values["mav_type"][rows]
+                for name, key, source in holds(c.fused, names):
+                    if name in ("u", "v", "w"):
+                        raise ValueError("body velocities are dead-reckoned one by one: add()")
+                    values = c.values[key][rows]
+                    finite = np.isfinite(values)
+                    has, value, sources = hold(name)
+                    has[where[finite]] = True
+                    value[where[finite]] = values[finite]
+                    sources[where[finite]] = _SOURCES.index(source)
+                geodetic = "latitude" in names and "longitude" in names
+                if geodetic:
+                    lat[where], lon[where] = c.values["latitude"][rows], c.values["longitude"][rows]
+                    geo[where] = True
+                if c.fused and (geodetic or ("north" in names and "east" in names)):
+                    fused_position[where] = True
+                    if geodetic:
+                        finite = np.isfinite(lat[where]) & np.isfinite(lon[where])
+                        fused_north[where[finite]] = fused_east[where[finite]] = True
+                    else:
+                        north[where], east[where] = c.values["north"][rows], c.values["east"][rows]
+                        fused_north[where[np.isfinite(north[where])]] = True
+                        fused_east[where[np.isfinite(east[where])]] = True
+                if geodetic and (c.fused or c.sensor == "gps") and len(where):
+                    first_geodetic = min(first_geodetic, int(where[0]))
+                if c.fused:
+                    continue
+                if c.sensor == "gps" and geodetic:
+                    fixes = zip(lat[where].tolist(), lon[where].tolist(), strict=True)
+                    fix: Callable[[float, float], tuple[float, float, float]] = self._gps_fix
+                elif c.sensor == "usbl" and self.dock is not None and "usbl_north" in names:
+                    dn, de = c.values["usbl_north"][rows], c.values["usbl_east"][rows]
+                    fixes = zip(dn.tolist(), de.tolist(), strict=True)
+                    fix = self._usbl_fix
+                else:
+                    continue
+                for i, (a, b) in zip(where.tolist(), fixes, strict=True):
+                    run.fixes.append((i, functools.partial(fix, a, b)))
+        if self.origin is None and first_geodetic < n:
+            # one by one, the first position received would have made it
+            self._ned(float(lat[first_geodetic]), float(lon[first_geodetic]))
+        run.close()
+        self._run = run
+
+    def _gps_fix(self, lat: float, lon: float) -> tuple[float, float, float]:
+        return *self._ned(lat, lon), GPS_SIGMA
+
+    def _usbl_fix(self, north: float, east: float) -> tuple[float, float, float]:
+        # the transceiver is the dock's: its fix is the vehicle relative to the dock
+        dn, de = self._dock_ned()[:2]
+        return dn + north, de + east, USBL_SIGMA
+
+    def advance(self, position: int) -> None:
+        """Apply the fed run's readings before ``position`` (see :meth:`feed`)."""
+        run = self._run
+        if run is None or position <= run.cursor:
+            return
+        position = min(position, run.n)
+        last = run.lasts[:, position - 1]
+        for c in np.flatnonzero(last >= run.cursor).tolist():
+            run.apply[c](int(last[c]))
+        while run.next_fix < len(run.fixes) and run.fixes[run.next_fix][0] < position:
+            at, fix = run.fixes[run.next_fix]
+            if self.filter.fix(*fix(), float(run.times[at])):
+                self._filter_position_at = float(run.times[at])
+            run.next_fix += 1
+        run.cursor = position
 
     def _dock_ned(self) -> tuple[float, float, float]:
         assert self.dock is not None and self.origin is not None
