@@ -439,10 +439,11 @@ def test_garbage_between_sentences_loses_nothing_and_is_counted(junk: list[bytes
     assert kinds_and_values(readings) == kinds_and_values(WHOLE)
     counted = dec.counters
     assert counted.messages == len(GOOD)
-    # a $ in the garbage starts a sentence the next $ cuts short
-    assert counted.framing_errors == sum(j.count(b"$") for j in junk[:-1])
+    # a $ or ! in the garbage starts a sentence the next one cuts short
+    assert counted.framing_errors == sum(j.count(b"$") + j.count(b"!") for j in junk[:-1])
     tail = junk[-1]
-    pending = len(tail) - tail.rfind(b"$") if b"$" in tail else 0
+    last = max(tail.rfind(b"$"), tail.rfind(b"!"))
+    pending = len(tail) - last if last >= 0 else 0
     assert counted.skipped == sum(len(j) for j in junk) - pending
 
 

@@ -13,6 +13,9 @@ import re
 from collections.abc import Iterator
 from datetime import UTC, datetime
 
+import numpy as np
+
+from uuvtwin.core._jit import jit
 from uuvtwin.imports.report import Report
 from uuvtwin.imports.topics import Timed
 from uuvtwin.live.reading import Reading
@@ -46,19 +49,71 @@ def prefix_time(prefix: bytes) -> float | None:
     return float(e.group(1)) if e is not None else None
 
 
+DATE, LAST, PREFIX_OFFSET = range(3)
+"""A clock's state, NaN where not known yet: s since the epoch of the last full time's
+midnight UTC, the last time given, sentence UTC minus the prefix clock."""
+
+
+@jit
+def _times(
+    time: np.ndarray, time_of_day: np.ndarray, prefix: np.ndarray, state: np.ndarray
+) -> np.ndarray:
+    """Each reading's time (NaN: none yet), from its own (NaN: none) and the state."""
+    out = np.empty(len(time))
+    date, last, offset = state[DATE], state[LAST], state[PREFIX_OFFSET]
+    for i in range(len(time)):
+        t, tod, p = time[i], time_of_day[i], prefix[i]
+        if math.isfinite(t):
+            date = t - t % DAY
+            if p == p and offset != offset:
+                offset = t - p
+        elif tod == tod and date == date:
+            t = date + tod
+            if last == last and t < last - DAY / 2:
+                t += DAY  # past midnight since the last dated sentence
+                date += DAY
+        elif p == p:
+            if offset != offset and tod == tod:
+                # a GGA and a prefix: the prefix's date, the sentence's time of day
+                t = p - p % DAY + tod
+                # the prefix may be local time: the nearest day to it
+                t += DAY * np.rint((p - t) / DAY)
+                offset = t - p
+            else:
+                t = p + (offset if offset == offset else 0.0)
+        else:
+            t = last
+        out[i] = t
+        if t == t:
+            last = t
+    state[DATE], state[LAST], state[PREFIX_OFFSET] = date, last, offset
+    return out
+
+
 class Clock:
+    """Times for a stream's readings, in its order; the readings before any time wait for
+    the first one."""
+
     def __init__(self, report: Report) -> None:
         self.report = report
-        self.date: float | None = None
-        """s since the epoch of the last full time's midnight UTC"""
-        self.last: float | None = None
-        self.prefix_offset: float | None = None
-        """sentence UTC minus the prefix clock"""
+        self.state = np.full(3, math.nan)
         self._waiting: list[Reading] = []
 
+    def times(self, time: np.ndarray, time_of_day: np.ndarray, prefix: np.ndarray) -> np.ndarray:
+        """Readings' times (NaN: no time known yet) from their own times, times of day and
+        line prefixes' times (NaN: none)."""
+        return _times(time, time_of_day, prefix, self.state)
+
     def place(self, reading: Reading, prefix: float | None) -> Iterator[Timed]:
-        t = self._time(reading, prefix)
-        if t is None:
+        nan = math.nan
+        own = reading.time if reading.time is not None else nan
+        tod = reading.time_of_day if reading.time_of_day is not None else nan
+        t = float(
+            self.times(
+                np.array([own]), np.array([tod]), np.array([nan if prefix is None else prefix])
+            )[0]
+        )
+        if t != t:
             if len(self._waiting) < MAX_WAITING:
                 self._waiting.append(reading)
             else:
@@ -69,33 +124,7 @@ class Clock:
             for r in self._waiting:
                 yield t, r
             self._waiting.clear()
-        self.last = t
         yield t, reading
-
-    def _time(self, reading: Reading, prefix: float | None) -> float | None:
-        if reading.time is not None and math.isfinite(reading.time):
-            t = reading.time
-            self.date = t - t % DAY
-            if prefix is not None and self.prefix_offset is None:
-                self.prefix_offset = t - prefix
-            return t
-        if reading.time_of_day is not None and self.date is not None:
-            t = self.date + reading.time_of_day
-            if self.last is not None and t < self.last - DAY / 2:
-                t += DAY  # past midnight since the last dated sentence
-                self.date += DAY
-            return t
-        if prefix is not None:
-            if self.prefix_offset is None and reading.time_of_day is not None:
-                # a GGA and a prefix: the prefix's date, the sentence's time of day
-                day = prefix - prefix % DAY
-                t = day + reading.time_of_day
-                # the prefix may be local time: the nearest day to it
-                t += DAY * round((prefix - t) / DAY)
-                self.prefix_offset = t - prefix
-                return t
-            return prefix + (self.prefix_offset or 0.0)
-        return self.last
 
     def close(self) -> None:
         if self._waiting:

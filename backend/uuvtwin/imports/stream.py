@@ -1,17 +1,22 @@
 """A file of a link format (a raw capture, an NMEA or Water Linked log) through the link's
 own decoder, in chunks: the file is never held whole. A text line's leading date-time (a
-logger's prefix) times readings whose sentence has none (see :mod:`.clock`)."""
+logger's prefix) times readings whose sentence has none (see :mod:`.clock`). NMEA's readings
+come as columns (:func:`batches`), never one object a sentence unless asked for."""
 
 import contextlib
 import gc
+import math
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
-from uuvtwin.imports.clock import Clock, prefix_time
+import numpy as np
+
+from uuvtwin.imports.clock import MAX_WAITING, Clock, prefix_time
 from uuvtwin.imports.report import Report
 from uuvtwin.imports.topics import Timed
 from uuvtwin.live import formats
-from uuvtwin.live.reading import Counters
+from uuvtwin.live.formats import nmea
+from uuvtwin.live.reading import Columns, Counters, readings
 
 Progress = Callable[[float], None]
 CHUNK = 1 << 20
@@ -20,7 +25,16 @@ _LOOKBACK = 4096
 """bytes of the previous chunk kept to find a line's start (sentences are ≤ 512 bytes)"""
 
 
+Batch = list[tuple[np.ndarray, Columns]]
+"""A stretch of a log's readings: per message kind, its times (s) and its columns, whose
+offsets are in the file"""
+
+
 def read(path: Path, report: Report, fmt: str, progress: Progress | None = None) -> Iterator[Timed]:
+    if fmt == "nmea":
+        for batch in batches(path, report, progress):
+            yield from timed(batch)
+        return
     decoder = formats.decoder(fmt)
     clock = Clock(report)
     size = max(1, path.stat().st_size)
@@ -56,6 +70,102 @@ def read(path: Path, report: Report, fmt: str, progress: Progress | None = None)
                 progress(done / size)
     clock.close()
     counted(report, decoder.counters)
+
+
+def timed(batch: Batch) -> Iterator[Timed]:
+    """A batch's readings as objects with their times, in the stream's order."""
+    with collector_paused():
+        made = readings([columns for _, columns in batch])
+    if len(batch) == 1:
+        yield from zip(batch[0][0].tolist(), made, strict=True)
+    elif batch:
+        order = np.argsort(np.concatenate([c.order for _, c in batch]), kind="stable")
+        times = np.concatenate([t for t, _ in batch])[order]
+        yield from zip(times.tolist(), made, strict=True)
+
+
+def batches(path: Path, report: Report, progress: Progress | None = None) -> Iterator[Batch]:
+    """An NMEA log's readings as columns, a chunk at a time, with their times."""
+    decoder = nmea.Decoder()
+    clock = Clock(report)
+    size = max(1, path.stat().st_size)
+    window, base = b"", 0
+    done = 0
+    held: list[Batch] = []
+    """readings before the log's first time, waiting for it"""
+    waiting = 0
+    with open(path, "rb") as f:
+        while True:
+            chunk = f.read(CHUNK)
+            last = not chunk
+            if last:
+                if _cut_short(window, done, "nmea", report):
+                    break
+                chunk = b"\r\n"  # ends a last line that has no line end
+            keep = window[-_LOOKBACK:]
+            base += len(window) - len(keep)
+            window = keep + chunk
+            columns = decoder.decode(chunk)
+            if columns:
+                for c in columns:
+                    report.kind(c.kind).decoded += len(c.order)
+                batch, first = _timed(clock, columns, window, base)
+                if first is None:
+                    n = sum(len(c.order) for c in columns)
+                    if waiting + n <= MAX_WAITING:
+                        held.append(batch)
+                        waiting += n
+                    else:
+                        report.problem("start", f"{n} readings before any time in the log: dropped")
+                else:
+                    if waiting or any(np.isnan(t).any() for t, _ in batch):
+                        report.note("readings before the log's first time take that time")
+                        for t, _ in [pair for b in held for pair in b] + batch:
+                            t[np.isnan(t)] = first
+                        yield from held
+                        held, waiting = [], 0
+                    yield batch
+            if last:
+                break
+            done += len(chunk)
+            if progress is not None:
+                progress(done / size)
+    if waiting:
+        report.problem("end", f"{waiting} readings with no time in the log")
+    counted(report, decoder.counters)
+
+
+def _timed(
+    clock: Clock, columns: list[Columns], window: bytes, base: int
+) -> tuple[Batch, float | None]:
+    """The columns with their times (NaN before the log's first time), and the first time
+    known among them (None: none yet). ``window`` holds the stream from offset ``base``: a
+    sentence's line before it is its prefix."""
+    n = max(int(c.order[-1]) for c in columns) + 1
+    time, tod, prefix = np.full(n, math.nan), np.full(n, math.nan), np.full(n, math.nan)
+    made = np.zeros(n, dtype=np.bool_)
+    text = np.frombuffer(window, dtype=np.uint8)
+    for c in columns:
+        made[c.order] = True
+        if c.time is not None:
+            time[c.order] = c.time
+        if c.time_of_day is not None:
+            tod[c.order] = c.time_of_day
+        at = c.offset - base
+        inside = at > 0
+        prefixed = np.zeros(len(at), dtype=np.bool_)
+        prefixed[inside] = text[at[inside] - 1] != ord("\n")
+        for i in np.flatnonzero(prefixed).tolist():
+            end = int(at[i])
+            p = prefix_time(window[window.rfind(b"\n", 0, end) + 1 : end])
+            if p is not None:
+                prefix[c.order[i]] = p
+    rows = np.flatnonzero(made)
+    times = np.full(n, math.nan)
+    times[rows] = clock.times(time[rows], tod[rows], prefix[rows])
+    known = times[rows][~np.isnan(times[rows])]
+    first = float(known[0]) if len(known) else None
+    return [(times[c.order], c) for c in columns], first
 
 
 def _cut_short(window: bytes, size: int, fmt: str, report: Report) -> bool:

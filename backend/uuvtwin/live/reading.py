@@ -11,6 +11,8 @@ world, FRD body.
 from dataclasses import dataclass, field
 from typing import Literal, Protocol
 
+import numpy as np
+
 FIELDS: dict[str, str] = {
     "latitude": "rad, WGS84",
     "longitude": "rad, WGS84",
@@ -107,6 +109,64 @@ class Counters:
 
 
 MAX_PROBLEMS = 100
+
+
+@dataclass(slots=True)
+class Columns:
+    """The readings of one message kind in one decoder call (a MAVLink or NMEA decoder's
+    ``decode``), a row each: a log's millions of messages never become objects one by one."""
+
+    kind: str
+    sensor: Sensor
+    fused: bool
+    order: np.ndarray
+    """int, each row's frame number among the call's frames: the stream's order"""
+    offset: np.ndarray
+    """int64, each row's frame's first byte in the stream"""
+    values: dict[str, np.ndarray]
+    """float64 columns"""
+    present: dict[str, np.ndarray]
+    """bool, for a value that some rows do not have"""
+    time: np.ndarray | None
+    """float64, s since the Unix epoch; NaN: none (None: no row has one)"""
+    valid: np.ndarray | None
+    """bool (None: every row is valid)"""
+    time_of_day: np.ndarray | None = None
+    """float64, s since midnight UTC where a message has a time but no date; NaN: none"""
+
+    def readings(self) -> list[Reading]:
+        names = list(self.values)
+        columns = [self.values[k].tolist() for k in names]
+        n = len(self.order)
+        # the columns are of one length (strict would cost a check a row)
+        values = [dict(zip(names, row, strict=False)) for row in zip(*columns, strict=False)]
+        if not names:
+            values = [{} for _ in range(n)]
+        for name, present in self.present.items():
+            for i in np.flatnonzero(~present).tolist():
+                del values[i][name]
+        times = (
+            [None] * n if self.time is None else [None if t != t else t for t in self.time.tolist()]
+        )
+        valid = [True] * n if self.valid is None else self.valid.tolist()
+        kind, sensor, fused = self.kind, self.sensor, self.fused
+        if self.time_of_day is None:
+            rows = zip(values, times, valid, self.offset.tolist(), strict=False)
+            return [Reading(kind, sensor, fused, v, t, None, ok, at) for v, t, ok, at in rows]
+        tods = [None if t != t else t for t in self.time_of_day.tolist()]
+        both = zip(values, times, tods, valid, self.offset.tolist(), strict=False)
+        return [Reading(kind, sensor, fused, v, t, d, ok, at) for v, t, d, ok, at in both]
+
+
+def readings(batch: list[Columns]) -> list[Reading]:
+    """A batch's readings as objects, in the stream's order."""
+    if len(batch) == 1:
+        return batch[0].readings()
+    if not batch:
+        return []
+    made = [r for columns in batch for r in columns.readings()]
+    order = np.argsort(np.concatenate([c.order for c in batch]), kind="stable")
+    return [made[i] for i in order.tolist()]
 
 
 class Decoder(Protocol):

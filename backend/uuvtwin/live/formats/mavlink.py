@@ -44,7 +44,7 @@ import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from uuvtwin.live.formats import mavlink_scan as scan
-from uuvtwin.live.reading import MAX_PROBLEMS, Counters, Reading, Sensor
+from uuvtwin.live.reading import MAX_PROBLEMS, Columns, Counters, Reading, Sensor, readings
 
 G = 9.80665
 """m/s², standard gravity."""
@@ -293,55 +293,6 @@ class Decoder:
         )
         valid = m["fix_type"] >= mavlink.GPS_FIX_TYPE_2D_FIX
         return rows.columns("gps", False, values, present, time, valid)
-
-
-@dataclass(slots=True)
-class Columns:
-    """The readings of one message kind in one :meth:`Decoder.decode`, a row each."""
-
-    kind: str
-    sensor: Sensor
-    fused: bool
-    order: np.ndarray
-    """int, each row's frame number among the call's frames: the stream's order"""
-    offset: np.ndarray
-    """int64, each row's frame's first byte in the stream"""
-    values: dict[str, np.ndarray]
-    """float64 columns"""
-    present: dict[str, np.ndarray]
-    """bool, for a value that some rows do not have"""
-    time: np.ndarray | None
-    """float64, s since the Unix epoch; NaN: none (None: no row has one)"""
-    valid: np.ndarray | None
-    """bool (None: every row is valid)"""
-
-    def readings(self) -> list[Reading]:
-        names = list(self.values)
-        columns = [self.values[k].tolist() for k in names]
-        n = len(self.order)
-        # the columns are of one length (strict would cost a check a row)
-        values = [dict(zip(names, row, strict=False)) for row in zip(*columns, strict=False)]
-        for name, present in self.present.items():
-            for i in np.flatnonzero(~present).tolist():
-                del values[i][name]
-        times = (
-            [None] * n if self.time is None else [None if t != t else t for t in self.time.tolist()]
-        )
-        valid = [True] * n if self.valid is None else self.valid.tolist()
-        kind, sensor, fused = self.kind, self.sensor, self.fused
-        rows = zip(values, times, valid, self.offset.tolist(), strict=False)
-        return [Reading(kind, sensor, fused, v, t, None, ok, at) for v, t, ok, at in rows]
-
-
-def readings(batch: list[Columns]) -> list[Reading]:
-    """A batch's readings as objects, in the stream's order."""
-    if len(batch) == 1:
-        return batch[0].readings()
-    if not batch:
-        return []
-    made = [r for columns in batch for r in columns.readings()]
-    order = np.argsort(np.concatenate([c.order for c in batch]), kind="stable")
-    return [made[i] for i in order.tolist()]
 
 
 @dataclass(slots=True)

@@ -1,17 +1,17 @@
 """NMEA 0183 sentences from a GNSS receiver, an INS or a Nortek DVL, read with pynmeagps'
 message definitions.
 
-The framing is ours (a sentence runs from ``$`` to the line end, so a log's leading timestamp
-or prefix is skipped, and a sentence split over chunks is joined); the checksum is checked
-here (a sentence without one is accepted). Where each field of GGA, RMC, VTG, ZDA, HDT, THS
-and PASHR sits comes from pynmeagps' payload definitions, and coordinates go through its
-``dmm2ddd``; PHTRO, PRDID and Nortek's PNORBT / PNORWT, which pynmeagps does not know, are
-written here as definitions in its format (:data:`USER_DEFINED`, what its ``userdefined``
-parameter takes). The fields we need are then converted here, not by building pynmeagps'
-``NMEAMessage``: that object sets every attribute of the definition through its generic
-machinery, about 150 us a GGA (6,400 a second on the benchmark machine), three times the
-50 us a sentence that 20,000 messages/s allow (bench/bench_decoders.py). The encoder does
-build ``NMEAMessage``.
+A whole buffer's sentences are framed, checked and read into columns in compiled code
+(:mod:`.nmea_scan`): a sentence runs from ``$`` or ``!`` to the line end (a log's leading
+timestamp or prefix is skipped, a sentence split over chunks is joined), its checksum is
+checked (a sentence without one is accepted), and the fields of GGA, RMC, VTG, ZDA, HDT, THS
+and PASHR are read where pynmeagps' payload definitions put them, coordinates rounded as
+its ``dmm2ddd`` rounds them; PHTRO, PRDID and Nortek's PNORBT / PNORWT, which pynmeagps does
+not know, are definitions in its format (:data:`USER_DEFINED`, what its ``userdefined``
+parameter takes). pynmeagps' own ``NMEAMessage`` takes ~150 us a GGA and Python's string
+splitting ~10 us a sentence; a log has millions. The readings come as columns, a kind at a
+time (:meth:`Decoder.decode`, for a log), or as :class:`Reading` objects in the stream's
+order (:meth:`Decoder.feed`, for a link). The encoder builds ``NMEAMessage``.
 
 Readings, in the twin's units (SI, radians, FRD body frame):
 
@@ -42,402 +42,199 @@ Readings, in the twin's units (SI, radians, FRD body frame):
   velocity.
 """
 
+import functools
 import math
-from collections.abc import Callable
 from datetime import UTC, date, datetime, time
 
-from pynmeagps import NMEAMessage, calc_checksum, dmm2ddd
-from pynmeagps.nmeatypes_core import CH, DE, GET, ST
-from pynmeagps.nmeatypes_get import NMEA_PAYLOADS_GET
-from pynmeagps.nmeatypes_get_prop import NMEA_PAYLOADS_GET_PROP
+import numpy as np
+from pynmeagps import NMEAMessage, calc_checksum
+from pynmeagps.nmeatypes_core import GET
 
-from uuvtwin.live.reading import Counters, Reading
+from uuvtwin.live.formats import nmea_scan as scan
+from uuvtwin.live.formats.nmea_scan import KNOT, MAX_SENTENCE, NORTEK_INVALID_VELOCITY, USER_DEFINED
+from uuvtwin.live.reading import MAX_PROBLEMS, Columns, Counters, Reading, Sensor
 
-MAX_SENTENCE = 512
-"""Bytes from ``$`` to the line end at most. NMEA's 82 is exceeded by Nortek's PNORBT9."""
+__all__ = ["KNOT", "MAX_SENTENCE", "NORTEK_INVALID_VELOCITY", "USER_DEFINED", "Decoder", "encode"]
 
-KNOT = 1852.0 / 3600.0
-"""m/s in one knot."""
-
-NORTEK_INVALID_VELOCITY = -32.768
-
-_NORTEK_XYZ = {
-    "pingTime": DE,
-    "dt1": DE,
-    "dt2": DE,
-    "vx": DE,
-    "vy": DE,
-    "vz": DE,
-    "fom": DE,
-    "d1": DE,
-    "d2": DE,
-    "d3": DE,
-    "d4": DE,
+_ATTITUDE = ("roll", "pitch", "heading")
+_MAKES: dict[str, tuple[Sensor, tuple[str, ...], bool, bool]] = {
+    "GGA": ("gps", ("latitude", "longitude", "height"), False, True),
+    "RMC": ("gps", ("latitude", "longitude", "speed", "course"), True, True),
+    "VTG": ("gps", ("speed", "course"), False, False),
+    "ZDA": ("gps", (), True, True),
+    "HDT": ("ins", ("heading",), False, False),
+    "THS": ("ins", ("heading",), False, False),
+    "PASHR": ("ins", _ATTITUDE, False, True),
+    "PHTRO": ("ins", _ATTITUDE, False, False),
+    "PRDID": ("ins", _ATTITUDE, False, False),
+    **{
+        f"PNORBT{n}": ("dvl", ("u", "v", "w", "fom", "altitude"), True, False) for n in (6, 7, 8, 9)
+    },
 }
-_NORTEK_XYZ_SENSORS = {
-    **_NORTEK_XYZ,
-    "battery": DE,
-    "soundSpeed": DE,
-    "pressure": DE,
-    "temperature": DE,
-    "status": ST,
-}
-
-USER_DEFINED: dict[str, dict[str, str]] = {
-    "HTRO": {"pitch": DE, "pitchSign": CH, "roll": DE, "rollSign": CH},
-    "RDID": {"pitch": DE, "roll": DE, "heading": DE},
-    **{f"NOR{track}{n}": _NORTEK_XYZ for track in ("BT", "WT") for n in (6, 7)},
-    **{f"NOR{track}{n}": _NORTEK_XYZ_SENSORS for track in ("BT", "WT") for n in (8, 9)},
-}
-"""Layouts pynmeagps does not know, keyed by its message id (the header after the talker)."""
-
-
-class _Fields:
-    """One sentence's fields, read by the attribute names of its pynmeagps definition.
-
-    A field the sentence is too short to have raises IndexError (it is damaged, or cut short
-    before a line end); a malformed one raises ValueError; an empty one reads as None."""
-
-    __slots__ = ("fields", "layout")
-
-    def __init__(self, fields: list[str], layout: dict[str, int]) -> None:
-        self.fields = fields
-        self.layout = layout
-
-    def text(self, name: str) -> str:
-        return self.fields[self.layout[name]]
-
-    def number(self, name: str) -> float | None:
-        value = self.fields[self.layout[name]]
-        return None if value == "" else float(value)
-
-    def clock(self, name: str) -> float | None:
-        """hhmmss[.sss] -> s since midnight."""
-        value = self.fields[self.layout[name]]
-        if value == "":
-            return None
-        hours, minutes, seconds = int(value[:2]), int(value[2:4]), float(value[4:])
-        if not (len(value) >= 6 and hours < 24 and minutes < 60 and 0 <= seconds < 61):
-            raise ValueError(f"time {value!r}")
-        return hours * 3600.0 + minutes * 60.0 + seconds
-
-    def coordinate(self, name: str, hemisphere: str, negative: str) -> float | None:
-        """(d)ddmm.mmmm with its hemisphere letter -> signed rad, by pynmeagps' dmm2ddd."""
-        value = self.fields[self.layout[name]]
-        if value == "":
-            return None
-        degrees = dmm2ddd(value)
-        if degrees == "":
-            raise ValueError(f"coordinate {value!r}")
-        return math.radians(-degrees if self.text(hemisphere) == negative else degrees)
-
-
-def _layout(definition: dict[str, str]) -> dict[str, int]:
-    """Attribute name -> field index of a flat pynmeagps payload definition."""
-    return {name: i for i, name in enumerate(definition)}
-
-
-_GGA, _RMC, _VTG, _ZDA, _HDT, _THS = (
-    _layout(NMEA_PAYLOADS_GET[m]) for m in ("GGA", "RMC", "VTG", "ZDA", "HDT", "THS")
-)
-_PASHR = {
-    "": _layout(NMEA_PAYLOADS_GET_PROP["ASHR"]),
-    "ATT": _layout(NMEA_PAYLOADS_GET_PROP["ASHRATT"]),
-    "HPR": _layout(NMEA_PAYLOADS_GET_PROP["ASHRHPR"]),
-}
-_HTRO, _RDID = _layout(USER_DEFINED["HTRO"]), _layout(USER_DEFINED["RDID"])
-_NORTEK = _layout(_NORTEK_XYZ)
-
-
-def _heading(degrees: float) -> float:
-    return math.radians(degrees) % math.tau
-
-
-def _put(values: dict[str, float], name: str, value: float | None) -> None:
-    if value is not None:
-        values[name] = value
-
-
-def _position(f: _Fields, values: dict[str, float]) -> None:
-    latitude = f.coordinate("lat", "NS", "S")
-    longitude = f.coordinate("lon", "EW", "W")
-    if latitude is not None and longitude is not None:
-        values["latitude"] = latitude
-        values["longitude"] = longitude
-
-
-def _unix(year: int, month: int, day: int, seconds_of_day: float) -> float:
-    return datetime(year, month, day, tzinfo=UTC).timestamp() + seconds_of_day
-
-
-def _gga(kind: str, fields: list[str]) -> Reading:
-    f = _Fields(fields, _GGA)
-    values: dict[str, float] = {}
-    _position(f, values)
-    alt, sep = f.number("alt"), f.number("sep")
-    if alt is not None and sep is not None:
-        values["height"] = alt + sep
-    quality = f.text("quality")
-    valid = quality != "" and int(quality) > 0
-    return Reading(kind, "gps", False, values, time_of_day=f.clock("time"), valid=valid)
-
-
-def _rmc(kind: str, fields: list[str]) -> Reading:
-    f = _Fields(fields, _RMC)
-    values: dict[str, float] = {}
-    _position(f, values)
-    speed, course = f.number("spd"), f.number("cog")
-    _put(values, "speed", None if speed is None else speed * KNOT)
-    _put(values, "course", None if course is None else _heading(course))
-    clock, day = f.clock("time"), f.text("date")
-    stamp = None
-    if clock is not None and day != "":
-        if len(day) != 6:
-            raise ValueError(f"date {day!r}")
-        year = int(day[4:6])  # two digits: 69 to 99 are 19xx, as strptime's %y
-        stamp = _unix(year + (1900 if year >= 69 else 2000), int(day[2:4]), int(day[:2]), clock)
-    valid = f.text("status") == "A"
-    return Reading(kind, "gps", False, values, time=stamp, time_of_day=clock, valid=valid)
-
-
-def _vtg(kind: str, fields: list[str]) -> Reading:
-    f = _Fields(fields, _VTG)
-    values: dict[str, float] = {}
-    kmh, knots, course = f.number("sogk"), f.number("sogn"), f.number("cogt")
-    if kmh is not None:
-        values["speed"] = kmh / 3.6
-    elif knots is not None:
-        values["speed"] = knots * KNOT
-    _put(values, "course", None if course is None else _heading(course))
-    # the mode field came with NMEA 2.3; N is "data not valid"
-    mode = fields[_VTG["posMode"]] if len(fields) > _VTG["posMode"] else ""
-    return Reading(kind, "gps", False, values, valid=mode != "N")
-
-
-def _zda(kind: str, fields: list[str]) -> Reading | None:
-    f = _Fields(fields, _ZDA)
-    clock, day, month, year = f.clock("time"), f.text("day"), f.text("month"), f.text("year")
-    if clock is None or "" in (day, month, year):
-        return None
-    stamp = _unix(int(year), int(month), int(day), clock)
-    return Reading(kind, "gps", False, {}, time=stamp, time_of_day=clock)
-
-
-def _hdt(kind: str, fields: list[str]) -> Reading | None:
-    heading = _Fields(fields, _HDT).number("headingT")
-    if heading is None:
-        return None
-    return Reading(kind, "ins", False, {"heading": _heading(heading)})
-
-
-def _ths(kind: str, fields: list[str]) -> Reading | None:
-    f = _Fields(fields, _THS)
-    heading = f.number("headt")
-    if heading is None:
-        return None
-    # mode A autonomous, E estimated, M manual, S simulator, V not valid
-    return Reading(kind, "ins", False, {"heading": _heading(heading)}, valid=f.text("mi") != "V")
-
-
-def _attitude(
-    kind: str,
-    roll: float | None,
-    pitch: float | None,
-    heading: float | None,
-    time_of_day: float | None = None,
-    valid: bool = True,
-) -> Reading | None:
-    """Degrees in, a reading in rad out; None when the sentence had none of the three."""
-    values: dict[str, float] = {}
-    _put(values, "roll", None if roll is None else math.radians(roll))
-    _put(values, "pitch", None if pitch is None else math.radians(pitch))
-    _put(values, "heading", None if heading is None else _heading(heading))
-    if not values:
-        return None
-    return Reading(kind, "ins", False, values, time_of_day=time_of_day, valid=valid)
-
-
-def _pashr(kind: str, fields: list[str]) -> Reading | None:
-    # pynmeagps' rule: the time-first layout has no subtype, its first field is a time
-    first = fields[0] if fields else ""
-    subtype = "" if first[1:2].isdigit() else first
-    layout = _PASHR.get(subtype)
-    if layout is None:  # another Ashtech message (LTN, POS, ...): no attitude
-        return None
-    f = _Fields(fields, layout)
-    roll, pitch, heading = f.number("roll"), f.number("pitch"), f.number("trueHdg")
-    if subtype == "":
-        true = f.text("trueHdgInd") == "T"
-        return _attitude(kind, roll, pitch, heading if true else None, f.clock("utctime"))
-    if subtype == "ATT":
-        # the reset flag (pynmeagps' "ambiguity"): 0 good attitude, 1 bad
-        valid = f.text("ambiguity") in ("0", "")
-        return _attitude(kind, roll, pitch, heading, None, valid)
-    return _attitude(kind, roll, pitch, heading, f.clock("utctime"))
-
-
-def _signed(value: float | None, sign: str, positive: str, negative: str) -> float | None:
-    if value is None or sign not in (positive, negative):
-        return None
-    return value if sign == positive else -value
-
-
-def _phtro(kind: str, fields: list[str]) -> Reading | None:
-    f = _Fields(fields, _HTRO)
-    pitch = _signed(f.number("pitch"), f.text("pitchSign"), "M", "P")
-    roll = _signed(f.number("roll"), f.text("rollSign"), "T", "B")
-    return _attitude(kind, roll, pitch, None)
-
-
-def _prdid(kind: str, fields: list[str]) -> Reading | None:
-    f = _Fields(fields, _RDID)
-    return _attitude(kind, f.number("roll"), f.number("pitch"), f.number("heading"))
-
-
-def _pnorbt(kind: str, fields: list[str]) -> Reading | None:
-    f = _Fields(fields, _NORTEK)
-    u, v, w = f.number("vx"), f.number("vy"), f.number("vz")
-    if u is None or v is None or w is None:
-        return None
-    values = {"u": u, "v": v, "w": w}
-    _put(values, "fom", f.number("fom"))
-    distances = [d for d in (f.number(f"d{i}") for i in range(1, 5)) if d is not None and d > 0]
-    if distances:
-        values["altitude"] = sum(distances) / len(distances)
-    valid = NORTEK_INVALID_VELOCITY not in (u, v, w)
-    return Reading(kind, "dvl", False, values, time=f.number("pingTime"), valid=valid)
-
-
-_READINGS: dict[str, Callable[[str, list[str]], Reading | None]] = {
-    "GGA": _gga,
-    "RMC": _rmc,
-    "VTG": _vtg,
-    "ZDA": _zda,
-    "HDT": _hdt,
-    "THS": _ths,
-    "PASHR": _pashr,
-    "PHTRO": _phtro,
-    "PRDID": _prdid,
-    **{f"PNORBT{n}": _pnorbt for n in (6, 7, 8, 9)},
-}
-"""Kind (standard sentences without their talker, proprietary ones with their P) -> reading.
-Kinds not here are counted and make no reading."""
-
-_TAGGED = {"NORBT6", "NORBT8", "NORWT6", "NORWT8"}
-
-
-def _xor(text: bytes) -> int:
-    checksum = 0
-    for byte in text:
-        checksum ^= byte
-    return checksum
+"""Per kind of :data:`nmea_scan.KINDS`: its sensor, its values, whether it has a time, a time
+of day."""
+assert tuple(_MAKES) == scan.KINDS
+_COLUMN = {name: i for i, name in enumerate(scan.VALUES)}
+_MADE = [
+    (kind, sensor, tuple((name, _COLUMN[name], 1 << _COLUMN[name]) for name in names))
+    for kind, (sensor, names, _, _) in _MAKES.items()
+]
+"""Per kind: (kind, sensor, its values as (name, column, bit))."""
+FEW = 64
+"""sentences of a call counted by kind in Python, not numpy (whose calls cost more than a
+link's line or two takes to count)"""
+SHORT = 4096
+"""bytes: a call at most this long (with what it held) reuses the decoder's rows"""
 
 
 class Decoder:
-    """NMEA bytes in any chunks -> readings; garbage, damaged and unknown sentences counted."""
+    """NMEA bytes in any chunks -> readings, as :class:`Reading` objects (:meth:`feed`, for a
+    link) or as columns, one :class:`Columns` a kind (:meth:`decode`, for a log); garbage,
+    damaged and unknown sentences counted."""
 
     format = "nmea"
 
     def __init__(self) -> None:
         self.counters = Counters()
-        self._buffer = bytearray()
-        self._offset = 0
-        """Stream offset of the buffer's first byte."""
+        self._pending = b""
+        self._start = 0
+        """Stream offset of ``_pending[0]``."""
+        self._rows = scan.rows_for(SHORT)
+        """room for a short call's sentences"""
+
+    @property
+    def pending(self) -> int:
+        """Bytes held for a sentence not yet ended."""
+        return len(self._pending)
 
     def feed(self, data: bytes) -> list[Reading]:
+        """The readings of ``data`` (and of what an earlier call held back), in order."""
+        rows, start = self._scan(data)
+        if not len(rows.ints):
+            return []
+        ints = rows.ints.tolist()
+        floats = rows.floats[:, scan.F_VALUES :].tolist()
+        outcome = rows.flags[:, scan.OUTCOME].tolist()
+        out = []
+        for (at, _, _, _, k, _, _, bits), f, made in zip(ints, floats, outcome, strict=True):
+            if made > scan.INVALID:
+                continue
+            kind, sensor, names = _MADE[k]
+            values = {name: f[j] for name, j, bit in names if bits & bit}
+            t = f[-2] if bits & scan.TIME_BIT else None
+            tod = f[-1] if bits & scan.TOD_BIT else None
+            out.append(Reading(kind, sensor, False, values, t, tod, made == scan.VALID, start + at))
+        return out
+
+    def decode(self, data: bytes) -> list[Columns]:
+        """The readings of ``data`` (and of what an earlier call held back), by kind."""
+        rows, start = self._scan(data)
+        outcome = rows.flags[:, scan.OUTCOME]
+        made = np.flatnonzero(outcome <= scan.INVALID)
+        kind = rows.ints[made, scan.KIND]
+        unique, first = np.unique(kind, return_index=True)
+        out = []
+        for i in np.argsort(first).tolist():
+            name = scan.KINDS[unique[i]]
+            sensor, names, has_time, has_tod = _MAKES[name]
+            order = made[kind == unique[i]]
+            bits = rows.ints[order, scan.BITS]
+            floats = rows.floats[order]
+            values: dict[str, np.ndarray] = {}
+            present: dict[str, np.ndarray] = {}
+            for value in names:
+                j = _COLUMN[value]
+                values[value] = floats[:, scan.F_VALUES + j]
+                has = (bits & (1 << j)) != 0
+                if not has.all():
+                    present[value] = has
+            out.append(
+                Columns(
+                    name,
+                    sensor,
+                    False,
+                    order,
+                    rows.ints[order, scan.AT] + start,
+                    values,
+                    present,
+                    floats[:, scan.F_TIME] if has_time else None,
+                    outcome[order] == scan.VALID,
+                    floats[:, scan.F_TOD] if has_tod else None,
+                )
+            )
+        return out
+
+    def _scan(self, data: bytes) -> tuple[scan.Rows, int]:
+        """The sentences of ``data`` and what was held, counted; their rows, and the stream
+        offset of the rows' buffer."""
         counters = self.counters
         counters.bytes += len(data)
-        buf = self._buffer
-        buf += data
-        readings: list[Reading] = []
-        pos = 0
-        size = len(buf)
-        while pos < size:
-            start = buf.find(b"$", pos)
-            if start < 0:
-                counters.skipped += size - pos
-                pos = size
-                break
-            counters.skipped += start - pos
-            end = buf.find(b"\n", start)
-            limit = size if end < 0 else end
-            restart = buf.find(b"$", start + 1, min(limit, start + MAX_SENTENCE + 1))
-            if restart >= 0:
-                self._framing(start, restart, "sentence cut short by the next $")
-                pos = restart
-            elif end < 0 or end - start > MAX_SENTENCE:
-                if size - start <= MAX_SENTENCE:
-                    pos = start  # incomplete: wait for more bytes
-                    break
-                pos = start + MAX_SENTENCE + 1
-                self._framing(start, pos, f"no line end within {MAX_SENTENCE} bytes")
-            else:
-                self._sentence(bytes(buf[start + 1 : end]), self._offset + start, readings)
-                pos = end + 1
-        del buf[:pos]
-        self._offset += pos
-        return readings
+        held = self._pending + bytes(data)
+        buf = np.frombuffer(held, dtype=np.uint8)
+        room = max(0, MAX_PROBLEMS - len(counters.problems))
+        found = scan.scan(buf, room, self._rows)
+        rows = found.rows
+        counters.checksum_errors += found.checksum_errors
+        counters.framing_errors += found.framing_errors
+        counters.skipped += found.skipped
+        problems = [
+            (at, scan.describe(kind, a, b, buf, at)) for kind, at, a, b in found.problem.tolist()
+        ]
+        outcome = rows.flags[:, scan.OUTCOME]
+        if found.unreadable:
+            unreadable = np.flatnonzero(outcome == scan.UNREADABLE)
+            ints = rows.ints[unreadable]
+            counters.framing_errors += len(unreadable)
+            counters.skipped += int((ints[:, scan.END] - ints[:, scan.AT] + 1).sum())
+            for row in unreadable[:room].tolist():
+                problems.append((int(rows.ints[row, scan.AT]), _unreadable(rows, row)))
+            problems.sort()
+        for at, what in problems[:room]:
+            counters.problem(self._start + at, what)
+        self._count(rows, buf)
+        start = self._start
+        self._pending = held[found.consumed :]
+        self._start += found.consumed
+        return rows, start
 
-    def _framing(self, start: int, stop: int, what: str) -> None:
-        self.counters.framing_errors += 1
-        self.counters.skipped += stop - start
-        self.counters.problem(self._offset + start, what)
-
-    def _bad(self, offset: int, length: int, what: str, checksum: bool = False) -> None:
-        counters = self.counters
-        if checksum:
-            counters.checksum_errors += 1
+    def _count(self, rows: scan.Rows, buf: np.ndarray) -> None:
+        """The sentences read (all but the unreadable ones), by kind."""
+        counts: dict[int, int] = {}
+        read = rows.flags[:, scan.OUTCOME] != scan.UNREADABLE
+        if len(read) <= FEW:
+            for key, ok in zip(rows.ints[:, scan.KEY].tolist(), read.tolist(), strict=True):
+                if ok:
+                    counts[key] = counts.get(key, 0) + 1
         else:
-            counters.framing_errors += 1
-        counters.skipped += length
-        counters.problem(offset, what)
+            keys = rows.ints[read, scan.KEY]
+            unique, first, many = np.unique(keys, return_index=True, return_counts=True)
+            for i in np.argsort(first).tolist():
+                counts[int(unique[i])] = int(many[i])
+        kinds = self.counters.kinds
+        for key, n in counts.items():
+            if key:
+                name = _kind_of(key)
+                kinds[name] = kinds.get(name, 0) + n
+        if 0 in counts:  # kinds of more than 8 characters
+            for row in np.flatnonzero(read & (rows.ints[:, scan.KEY] == 0)).tolist():
+                at, kend = int(rows.ints[row, scan.AT]), int(rows.ints[row, scan.KEND])
+                name = bytes(buf[at + 1 if buf[at + 1] == ord("P") else at + 3 : kend]).decode()
+                kinds[name] = kinds.get(name, 0) + 1
+        self.counters.messages += sum(counts.values())
 
-    def _sentence(self, line: bytes, offset: int, out: list[Reading]) -> None:
-        length = len(line) + 2  # with its $ and \n
-        body = line.rstrip(b"\r")
-        star = body.rfind(b"*")
-        if star >= 0:
-            given = body[star + 1 :].strip()
-            body = body[:star]
-            try:
-                expected = int(given, 16) if len(given) == 2 else -1
-            except ValueError:
-                expected = -1
-            if expected < 0:
-                self._bad(offset, length, "checksum field is not two hex digits")
-                return
-            if _xor(body) != expected:
-                self._bad(offset, length, f"checksum {given!r} != {_xor(body):02X}", True)
-                return
-        try:
-            text = body.decode("ascii")
-        except UnicodeDecodeError:
-            self._bad(offset, length, "not ASCII")
-            return
-        fields = text.split(",")
-        header = fields[0]
-        if len(header) < 4 or not header.isalnum():
-            self._bad(offset, length, f"bad sentence header {header[:12]!r}")
-            return
-        proprietary = header[0] == "P"
-        msgid = header[1:] if proprietary else header[2:]
-        kind = header if proprietary else msgid
-        make = _READINGS.get(kind)
-        if make is None:
-            self.counters.counted(kind)
-            return
-        payload = fields[1:]
-        if msgid in _TAGGED:
-            payload = [f.split("=", 1)[-1] for f in payload]
-        try:
-            reading = make(kind, payload)
-        except (IndexError, ValueError, OverflowError) as error:
-            self._bad(offset, length, f"{kind}: unreadable ({type(error).__name__}: {error})")
-            return
-        self.counters.counted(kind)
-        if reading is not None:
-            reading.offset = offset
-            out.append(reading)
+
+@functools.lru_cache(maxsize=1024)
+def _kind_of(key: int) -> str:
+    return scan.kind_of(key)
+
+
+def _unreadable(rows: scan.Rows, row: int) -> str:
+    kind = scan.KINDS[rows.ints[row, scan.KIND]]
+    layout = list(scan.LAYOUTS.values())[rows.ints[row, scan.LAYOUT]]
+    k = int(rows.ints[row, scan.REASON])
+    status = int(rows.flags[row, k])
+    what = {scan.MISSING: "missing", scan.BAD: "malformed"}.get(status, "no such date")
+    return f"{kind}: unreadable ({layout[1][k][0]} {what})"
 
 
 # -- encoding -------------------------------------------------------------------------------
