@@ -55,11 +55,14 @@ T0_US = 1_700_000_000_000_000
 STEP_US = 5_000
 """µs between messages: 200 a second, a BlueROV2's telemetry rate"""
 MB = 1e6
+GARBAGE = b"\xfd\x00 no record \xfe"
 
 
-def write_tlog(path: Path, size: float) -> int:
+def write_tlog(path: Path, size: float, garbage_at: int | None = None) -> int:
     """A .tlog of about ``size`` bytes: one block of records written again and again, its
-    times shifted on each time; the number of messages."""
+    times shifted on each time; the number of messages. ``garbage_at``: GARBAGE written
+    after the first block that ends past this offset (a damaged stretch the report must
+    place)."""
     msgs = mavlink_messages(random.Random(1))
     block = bytearray()
     stamps = []
@@ -76,6 +79,9 @@ def write_tlog(path: Path, size: float) -> int:
             view = base.copy()
             view[(at[:, None] + np.arange(8)).ravel()] = shifted.view(np.uint8)
             f.write(view.tobytes())
+            if garbage_at is not None and f.tell() > garbage_at:
+                f.write(GARBAGE)
+                garbage_at = None
     return repeats * len(msgs)
 
 
@@ -128,24 +134,28 @@ def throughput(folder: Path, size: float) -> None:
     mb = log.stat().st_size / MB
     read_columns(log)  # the kernels loaded (or compiled) once, outside the clock
     # interleaved, so that the other engineers' load falls on both alike
-    columns = objects = theirs = 0.0
+    columns = objects = whole = theirs = 0.0
     for _ in range(3):
         columns = max(columns, mb / cpu(lambda: read_columns(log), 1))
         objects = max(objects, mb / cpu(lambda: read_all(log, "tlog"), 1))
+        whole = max(whole, mb / cpu(lambda: import_file(log, folder / "recordings"), 1))
         theirs = max(theirs, mb / cpu(lambda: pymavlink_loop(log), 1))
-    whole = mb / cpu(lambda: import_file(log, folder / "recordings"), 1)
-    print(f"tlog: {mb:.1f} MB, {n} messages")
+    frames = n * STEP_US // 100_000  # the log's seconds at 10 Hz
+    print(f"tlog: {mb:.1f} MB, {n} messages, {frames} frames an import")
     print(f"  reader, columns {columns:7.2f} MB/s CPU ({columns * n / mb:,.0f} msg/s)")
     print(f"  reader, objects {objects:7.2f} MB/s CPU (a Reading object for every message)")
-    print(f"  whole import    {whole:7.2f} MB/s CPU (readings, frames at 10 Hz, recording)")
+    print(
+        f"  whole import    {whole:7.2f} MB/s CPU (frames at 10 Hz, recording, original: "
+        f"{mb / whole / frames * 1e6:.0f} us a frame)"
+    )
     print(
         f"  pymavlink loop  {theirs:7.2f} MB/s CPU   ratio columns/pymavlink "
-        f"{columns / theirs:.1f}, objects/pymavlink {objects / theirs:.1f}"
+        f"{columns / theirs:.1f}, objects/pymavlink {objects / theirs:.1f}, "
+        f"whole import/pymavlink {whole / theirs:.1f}"
     )
-    print(
-        f"  target {TARGET_MB_S:.0f} MB/s: columns {'met' if columns >= TARGET_MB_S else 'NOT met'}"
-        f", objects {'met' if objects >= TARGET_MB_S else 'NOT met'}"
-    )
+    met = {k: "met" if v >= TARGET_MB_S else "NOT met" for k, v in
+           (("columns", columns), ("objects", objects), ("whole", whole))}  # fmt: skip
+    print(f"  target {TARGET_MB_S:.0f} MB/s: " + ", ".join(f"{k} {v}" for k, v in met.items()))
     nmea = folder / "bench.nmea"
     n = write_nmea(nmea, size)
     mb = nmea.stat().st_size / MB
@@ -192,7 +202,8 @@ def logged(server: Server, message: str) -> dict[str, object] | None:
 
 def memory(folder: Path, size: float) -> None:
     tlog = folder / "big.tlog"
-    write_tlog(tlog, size)
+    # past 2**31 bytes when the log is that long: its place in the report must be right
+    write_tlog(tlog, size, garbage_at=2**31 + 1 if size > 2**31 else None)
     mb = tlog.stat().st_size / MB
     data = folder / "server"
     data.mkdir()
@@ -235,6 +246,8 @@ def memory(folder: Path, size: float) -> None:
         server.stop()
     print(f"memory: {mb:.0f} MB .tlog uploaded in {uploaded:.0f} s, imported in {took:.0f} s")
     print(f"  job {job['state']}: {job['decoded']} messages decoded")
+    report = job.get("report") or {}
+    print(f"  report: {report.get('problems')}, {report.get('bytes_skipped')} bytes skipped")
     print(f"  server resident before {before:.0f} MB, peak (VmHWM) {hwm:.0f} MB")
     print(f"  sampled each second while importing: at most {sampled:.0f} MB; after {after:.0f} MB")
     peak = ended["peak_mib"] if ended is not None else "?"
