@@ -3,7 +3,7 @@ test sentences; its encoder read back by pynmea2; and fuzzed streams it must sur
 
 import math
 from collections.abc import Callable
-from datetime import datetime
+from datetime import UTC, datetime
 from functools import reduce
 from pathlib import Path
 from typing import Any
@@ -12,11 +12,12 @@ import pynmea2
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from pynmeagps import NMEAReader
+from pynmeagps import NMEAReader, dmm2ddd
 
 from uuvtwin.live.formats import decoder, encoder
 from uuvtwin.live.formats.nmea import KNOT, Decoder, encode
 from uuvtwin.live.reading import Reading
+from uuvtwin.live.reading import readings as readings_of
 
 LOG = Path(__file__).parent / "data" / "nmea_log.txt"
 
@@ -477,3 +478,146 @@ def test_a_bit_flip_loses_at_most_its_sentence_and_is_counted(k: int, data: st.D
     assert got == kinds_and_values(decode_all(b"".join(GOOD[:k] + GOOD[k + 1 :]))[0])
     counted = dec.counters
     assert counted.checksum_errors + counted.framing_errors >= 1 or counted.skipped > 0
+
+
+# -- the compiled reading, against Python's and pynmeagps' own ---------------------------------
+
+digits = st.text("0123456789", min_size=0, max_size=20)
+numbers = st.builds(
+    lambda sign, whole, frac, point, exponent, pad: (
+        f"{pad}{sign}{whole}{point}{frac}{exponent}{pad}"
+    ),
+    st.sampled_from(["", "+", "-"]),
+    digits,
+    digits,
+    st.sampled_from([".", ""]),
+    st.sampled_from(["", "e5", "E-3", "e+22", "e-30", "e400", "e"]),
+    st.sampled_from(["", " ", "\t"]),
+)
+
+
+@fuzz
+@given(numbers)
+def test_a_number_reads_as_python_float_reads_it(text: str) -> None:
+    """The compiled reading is exact: the value ``float`` gives, or malformed where it fails."""
+    dec = Decoder()
+    readings = dec.feed(checksummed(f"HEHDT,{text},T").encode() + b"\r\n")
+    try:
+        want = float(text) if text.strip() else None
+    except ValueError:
+        assert not readings and dec.counters.framing_errors == 1
+        assert dec.counters.problems[0][1] == "HDT: unreadable (headingT malformed)"
+        return
+    if want is None:
+        assert not readings  # an empty heading: no reading
+    else:
+        (reading,) = readings
+        heading = math.radians(want) % math.tau  # NaN for a number too large for a float
+        assert reading.values["heading"] == heading or math.isnan(reading.values["heading"])
+        assert math.isnan(reading.values["heading"]) == math.isnan(heading)
+
+
+coordinates = st.builds(
+    lambda degrees, minutes, decimals: f"{degrees:03d}{minutes:0{decimals + 3}.{decimals}f}",
+    st.integers(0, 180),
+    st.floats(0, 59.999999999999, allow_nan=False),
+    st.integers(1, 13),
+)
+"""(d)ddmm.mmm... with 1 to 13 decimals of minutes: pynmeagps' dmm2ddd rounds the degrees to
+10 decimals, so the 11th decimal is often a 5 near a tie"""
+
+
+@fuzz
+@given(coordinates, coordinates, st.sampled_from("NS"), st.sampled_from("EW"))
+def test_gga_reads_as_pynmeagps_parses_it(lat: str, lon: str, ns: str, ew: str) -> None:
+    """Every value to the bit against pynmeagps' NMEAReader on the same sentence."""
+    sentence = checksummed(f"GPGGA,123519.25,{lat},{ns},{lon},{ew},1,08,0.9,545.4,M,-46.9,M,,")
+    oracle = NMEAReader.parse(sentence.encode())
+    (reading,), _ = decode_all(sentence.encode() + b"\r\n")
+    assert reading.values["latitude"] == math.radians(oracle.lat)
+    assert reading.values["longitude"] == math.radians(oracle.lon)
+    assert reading.values["height"] == oracle.alt + oracle.sep
+    assert reading.time_of_day == pytest.approx(seconds_of_day(oracle.time), abs=1e-6)
+
+
+def test_ties_of_dmm2ddd_rounding_are_pythons() -> None:
+    """Degrees whose 11th decimal is a 5 (within the compiled rounding's error) are rounded
+    by pynmeagps' dmm2ddd itself; both sides of such ties, and a long mantissa."""
+    cases = ["0000.000000003", "0000.000000009", "4807.0380000000003", "0000.00000000003"]
+    cases += ["12345.6789012345678901", "1800.0000000000", "-4807.038"]
+    for lat in cases:
+        sentence = checksummed(f"GPGGA,123519,{lat},S,01131.000,W,1,08,0.9,545.4,M,46.9,M,,")
+        (reading,), _ = decode_all(sentence.encode() + b"\r\n")
+        assert reading.values["latitude"] == math.radians(-dmm2ddd(lat)), lat
+        assert math.copysign(1, reading.values["latitude"]) == math.copysign(1, -dmm2ddd(lat))
+
+
+def test_sentences_of_other_kinds_against_pynmeagps() -> None:
+    """RMC, VTG, ZDA, THS and Ashtech's PASHR,HPR exactly as pynmeagps parses them."""
+    rmc = checksummed("GPRMC,123519.5,A,4807.038,N,01131.000,W,022.4,084.4,230394,003.1,W")
+    vtg = checksummed("GPVTG,054.7,T,034.4,M,005.5,N,010.2,K,A")
+    zda = checksummed("GPZDA,201530.25,04,07,2002,00,00")
+    ths = checksummed("INTHS,304.5,V")
+    hpr = checksummed("PASHR,HPR,130533.62,271.25,-1.50,2.25,0.01,0.02,0,2,1.5,1.2")
+    data = "".join(f"{s}\r\n" for s in (rmc, vtg, zda, ths, hpr)).encode()
+    got, _ = decode_all(data)
+    m = [NMEAReader.parse(s.encode()) for s in (rmc, vtg, zda, ths, hpr)]
+    assert got[0].values == {
+        "latitude": math.radians(m[0].lat),
+        "longitude": math.radians(m[0].lon),
+        "speed": m[0].spd * KNOT,
+        "course": math.radians(m[0].cog),
+    }
+    assert got[0].time == datetime.combine(m[0].date, m[0].time).timestamp()
+    assert got[1].values == {"speed": m[1].sogk / 3.6, "course": math.radians(m[1].cogt)}
+    stamp = datetime(m[2].year, m[2].month, m[2].day, tzinfo=UTC).timestamp()
+    assert got[2].time == stamp + seconds_of_day(m[2].time)
+    assert (got[3].values, got[3].valid) == ({"heading": math.radians(m[3].headt)}, False)
+    assert got[4].values == {
+        "roll": math.radians(m[4].roll),
+        "pitch": math.radians(m[4].pitch),
+        "heading": math.radians(m[4].trueHdg),
+    }
+
+
+def test_columns_are_the_readings() -> None:
+    """decode's columns, made objects, are feed's readings (one reading of a kind a row)."""
+    data = b"".join(GOOD) * 3
+    columns = Decoder().decode(data)
+    assert {c.kind for c in columns} == {r.kind for r in WHOLE}
+    assert readings_of(columns) == Decoder().feed(data)
+    for c in columns:
+        assert all(len(v) == len(c.order) for v in c.values.values())
+
+
+@fuzz
+@given(st.binary(max_size=300), st.integers(0, len(b"".join(GOOD))))
+def test_columns_are_the_readings_of_a_damaged_stream(junk: bytes, at: int) -> None:
+    data = b"".join(GOOD)
+    data = data[:at] + junk + data[at:] + b"\n"
+    a, b = Decoder(), Decoder()
+    assert readings_of(a.decode(data)) == b.feed(data)
+    assert a.counters == b.counters
+
+
+def test_ais_sentences_start_with_a_bang() -> None:
+    """``!`` starts a sentence as ``$`` does (AIS): counted by its kind, and it cuts short a
+    sentence it interrupts."""
+    vdm = "!AIVDM,1,1,,B,177KQJ5000G?tO`K>RA1wUbN0TKH,0*5C"
+    hdt = checksummed("HEHDT,271.1,T")
+    readings, dec = decode_all(f"$GPGG{vdm}\r\n{hdt}\r\n".encode())
+    assert [r.kind for r in readings] == ["HDT"]
+    assert dec.counters.kinds == {"VDM": 1, "HDT": 1}
+    assert dec.counters.problems == [(0, "sentence cut short by the next !")]
+
+
+def test_an_unreadable_sentence_says_which_field() -> None:
+    short = checksummed("GPGGA,123519,4807.038,N")
+    bad = checksummed("PRDID,1.5,x,3.0")
+    _, dec = decode_all(f"{short}\r\n{bad}\r\n".encode())
+    assert dec.counters.problems == [
+        (0, "GGA: unreadable (lon missing)"),
+        (len(short) + 2, "PRDID: unreadable (roll malformed)"),
+    ]
+    assert dec.counters.framing_errors == 2
+    assert dec.counters.skipped == len(short) + len(bad) + 4
