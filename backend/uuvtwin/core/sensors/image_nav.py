@@ -42,27 +42,30 @@ and the columns that hold one are a small part of the frame. No area crosses an 
 column, so the areas are labelled on the occupied ones alone, with one empty line kept after
 each run of occupied lines to keep the runs apart: the same areas as the whole frame's
 (tested), for a labelling pass that costs next to nothing. The histograms (Otsu's, the
-background's) are counted by a compiled loop into eight partial histograms, because a
-frame's pixels crowd into two or three bins and OpenCV's single histogram makes each count
-wait for the last; Otsu's search over the 256 bins is OpenCV's, step for step, so the
-threshold is the one ``cv2.threshold`` returns (tested). After OpenCV's smoothing, one
-compiled pass over the smoothed frame (:func:`_scan`) rounds it to 8 bits as
-``cv2.convertScaleAbs`` does, counts Otsu's histogram and finds the occupied rows and columns,
-where five passes (rounding, histogram, comparison, two maxima) did the same (tested); the
-histogram's bins of the background, where nearly every pixel falls, are counted there by
-comparisons over 64 pixels at once rather than one pixel at a time.
+background's) are counted by compiled loops: a frame's pixels crowd into two or three bins,
+and OpenCV's single histogram makes each count wait for the last, so the background's
+(:func:`_histogram`, a quarter of the pixels) takes eight histograms in turn, and Otsu's
+counts the bins around the background by comparisons, 32 or 64 pixels at once; Otsu's
+search over the 256 bins is OpenCV's, step for step, so the threshold is the one
+``cv2.threshold`` returns (tested). After OpenCV's smoothing, one compiled pass over the
+smoothed frame (:func:`_scan`) rounds it to 8 bits as ``cv2.convertScaleAbs`` does, counts
+Otsu's histogram and finds the occupied rows and columns, where five passes (rounding,
+histogram, comparison, two maxima) did the same (tested); one more (:func:`_occupied`) cuts
+the occupied lines out for the labelling, and one (:func:`_light`) measures the largest
+area.
 
 Pixel coordinates are OpenCV's: pixel (u, v) = (column, row), its centre at the integers,
 so the image centre is ((W − 1)/2, (H − 1)/2).
 """
 
+import functools
 import math
 
 import cv2
 import numpy as np
 from scipy.special import ndtri
 
-from uuvtwin.core._jit import jit
+from uuvtwin.core._jit import jit, jit_inline
 from uuvtwin.core.sensors.camera import CameraSettings, camera_geometry, vertical_fov
 
 FIELDS: tuple[str, ...] = (
@@ -232,11 +235,17 @@ def background_statistics(image: np.ndarray) -> tuple[float, float]:
     return float(mean), UNRESOLVED_SIGMA
 
 
-def _kernel(sigma: float) -> np.ndarray:
+@functools.cache
+def _kernel(sigma: float) -> tuple[np.ndarray, float]:
+    """OpenCV's Gaussian kernel of ``sigma`` (px) and its noise gain: the σ of white noise
+    after the 2-D kernel, per σ before."""
     size = 2 * math.ceil(3.0 * sigma) + 1
-    return cv2.getGaussianKernel(size, sigma).ravel()
+    w = cv2.getGaussianKernel(size, sigma).ravel()
+    w.flags.writeable = False  # shared by every frame
+    return w, float(np.sum(w * w))
 
 
+@jit_inline
 def _kept_lines(occupied: np.ndarray) -> np.ndarray:
     """Indices of the rows (or columns) holding a bright pixel (``occupied``), each run of
     them followed by one empty line: that line keeps the runs either side apart once the
@@ -244,6 +253,58 @@ def _kept_lines(occupied: np.ndarray) -> np.ndarray:
     keep = occupied.copy()
     keep[1:] |= occupied[:-1]
     return np.flatnonzero(keep)
+
+
+@jit
+def _occupied(
+    smooth: np.ndarray, occupied_rows: np.ndarray, occupied_cols: np.ndarray, floor: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(kept rows, kept columns, the frame's pixels above ``floor`` on them as 0/1): the
+    occupied lines, each run followed by one empty line (:func:`_kept_lines`)."""
+    rows = _kept_lines(occupied_rows)
+    cols = _kept_lines(occupied_cols)
+    if cols.size == 0:
+        rows = cols
+    compact = np.empty((rows.size, cols.size), dtype=np.uint8)
+    for i in range(rows.size):
+        line = smooth[rows[i]]
+        for j in range(cols.size):
+            compact[i, j] = line[cols[j]] > floor
+    return rows, cols, compact
+
+
+@jit
+def _light(
+    labels: np.ndarray,
+    areas: np.ndarray,
+    rows: np.ndarray,
+    cols: np.ndarray,
+    smooth: np.ndarray,
+    threshold: float,
+) -> tuple[int, float, float, float]:
+    """(area, u, v, peak) of the largest labelled area (the first, of equal ones): its pixel
+    count, the centroid of its pixels above ``threshold`` (eq. 40: every pixel of the
+    binarised light weighs 1; all its pixels when Otsu split off something brighter
+    elsewhere) and its brightest smoothed value."""
+    best = int(np.argmax(areas[1:])) + 1
+    peak = -np.inf
+    n = n_all = 0
+    su = sv = su_all = sv_all = 0
+    for i in range(labels.shape[0]):
+        for j in range(labels.shape[1]):
+            if labels[i, j] == best:
+                value = smooth[rows[i], cols[j]]
+                peak = max(peak, float(value))
+                su_all += cols[j]
+                sv_all += rows[i]
+                n_all += 1
+                if value > threshold:
+                    su += cols[j]
+                    sv += rows[i]
+                    n += 1
+    if n == 0:
+        su, sv, n = su_all, sv_all, n_all
+    return int(areas[best]), su / n, sv / n, peak
 
 
 def image_navigation(image: np.ndarray, settings: CameraSettings, t: float = 0.0) -> np.ndarray:
@@ -259,9 +320,8 @@ def image_navigation(image: np.ndarray, settings: CameraSettings, t: float = 0.0
 
     background, sigma_raw = background_statistics(image)
     if nav.smoothing_sigma > 0.0:
-        w = _kernel(nav.smoothing_sigma)
+        w, gain = _kernel(nav.smoothing_sigma)
         smooth = cv2.sepFilter2D(image, cv2.CV_32F, w, w, borderType=cv2.BORDER_REPLICATE)
-        gain = float(np.sum(w * w))  # σ of white noise after the 2-D kernel, per σ before
     else:
         smooth = image
         gain = 1.0
@@ -271,8 +331,8 @@ def image_navigation(image: np.ndarray, settings: CameraSettings, t: float = 0.0
     # whole extent above the noise (hysteresis: at Otsu's level a bright compact light at
     # 30 m is a core no bigger than two touching specks), the lines holding such a pixel
     # (compared as numpy compares the frame with a Python float: float32 for the smoothed)
-    typed_floor = np.float32(floor) if smooth.dtype == np.float32 else floor
-    counts, occupied_rows, occupied_cols = _scan(smooth, typed_floor)
+    as_frame = np.float32 if smooth.dtype == np.float32 else float
+    counts, occupied_rows, occupied_cols = _scan(smooth, as_frame(floor))
     threshold = max(_otsu(counts), floor)
     out[THRESHOLD] = threshold
     out[BACKGROUND] = background
@@ -280,24 +340,15 @@ def image_navigation(image: np.ndarray, settings: CameraSettings, t: float = 0.0
 
     # no area crosses an empty column or row, and the bright pixels are few: the areas are
     # labelled on the occupied columns and rows alone, a small fraction of the frame
-    cols = _kept_lines(occupied_cols)
+    rows, cols, compact = _occupied(smooth, occupied_rows, occupied_cols, as_frame(floor))
     if cols.size == 0:
         return out
-    rows = _kept_lines(occupied_rows)
-    compact = (smooth[np.ix_(rows, cols)] > floor).view(np.uint8)
     _, labels, stats, _ = cv2.connectedComponentsWithStats(compact, connectivity=8)
-    best = int(np.argmax(stats[1:, cv2.CC_STAT_AREA])) + 1
-    area = int(stats[best, cv2.CC_STAT_AREA])
+    area, u, v, peak = _light(
+        labels, stats[:, cv2.CC_STAT_AREA], rows, cols, smooth, as_frame(threshold)
+    )
     if area < nav.min_area:
         return out
-    r, c = np.nonzero(labels == best)
-    light_rows, light_cols = rows[r], cols[c]
-    values = smooth[light_rows, light_cols]
-    core = values > threshold
-    if not core.any():  # Otsu split off something brighter elsewhere: the whole area
-        core[:] = True
-    u = float(light_cols[core].mean())  # eq. 40: every pixel of the binarised light weighs 1
-    v = float(light_rows[core].mean())
     geom = camera_geometry(settings)
     out[VALID] = 1.0
     out[U] = u
@@ -307,5 +358,5 @@ def image_navigation(image: np.ndarray, settings: CameraSettings, t: float = 0.0
         (v - geom.cy) / (0.5 * geom.height) * math.tan(0.5 * vertical_fov(settings))
     )
     out[AREA] = area
-    out[PEAK] = float(values.max())
+    out[PEAK] = peak
     return out
