@@ -71,7 +71,7 @@ def _fly(s: Scenario, change_at: float | None, settings: CurrentSettings) -> np.
         k = next_sample(flight)
         assert k == flight.k + 1
         changes.append((k, settings))
-        assert change_current(flight, s, SEED, changes) == k
+        assert change_current(flight, changes) == k
     advance(flight, n)
     return flight.out_x[: flight.k].copy()
 

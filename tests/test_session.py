@@ -74,13 +74,13 @@ def test_an_unrecorded_session_keeps_no_camera_images() -> None:
         try:
             nav = source.flight.navigation
             assert nav is not None
-            while not source.finished and len(nav.camera_messages) < 200:
+            while not source.finished and nav.camera_first + len(nav.camera_messages) < 200:
                 await asyncio.sleep(0.05)
             # a step waits for the batch in flight (up to 100 s of flight at 100x), then is
             # one batch more: what a batch leaves behind is left behind for good
             await session.control(ControlRequest(action="pause"))
             await session.control(ControlRequest(action="step", steps=1))
-            return len(nav.camera_messages), len(nav.images or [])
+            return nav.camera_first + len(nav.camera_messages), len(nav.images or [])
         finally:
             await session.stop()
 

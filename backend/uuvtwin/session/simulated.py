@@ -1,5 +1,8 @@
 """The simulated source (the paper's Mode 1): the core's flight, stepped a few frames at a
-time, each trace row turned into a protocol frame.
+time, each trace row turned into a protocol frame as it comes. The flight writes into a
+window of rows that moves on every :data:`CHUNK` seconds of flight, its summary taken from
+the rows as they go (:mod:`uuvtwin.core.scenarios.tally`): a run holds the same memory
+whatever its duration.
 
 Synchronous on purpose: the session runs :meth:`SimulatedSource.step` in a worker thread so
 the event loop never waits for the compiled kernels or OpenCV.
@@ -29,6 +32,7 @@ from uuvtwin.core.scenarios.run import (
     CHUNK,
     Flight,
     Prepared,
+    Tally,
     advance,
     camera_view,
     land,
@@ -38,6 +42,7 @@ from uuvtwin.core.scenarios.run import (
     settle,
     summarise,
     take_off,
+    tally_for,
 )
 from uuvtwin.core.sensors import depth as depth_sensor
 from uuvtwin.core.sensors import dvl as dvl_sensor
@@ -59,6 +64,14 @@ PATH_POINTS = 2000
 JPEG_QUALITY = 80
 INS_RATE = 10.0
 """Hz, how often the published INS reports (the paper's INS on UDP port 8080)."""
+VALID = {
+    "dvl": dvl_sensor.VALID,
+    "depth": depth_sensor.VALID,
+    "gps": gps_sensor.VALID,
+    "usbl": usbl_sensor.VALID,
+    "photodetector": photo_sensor.VALID,
+}
+"""Each logged sensor's validity column."""
 
 
 def _pose(eta: np.ndarray) -> dict[str, Any]:
@@ -175,11 +188,13 @@ class SimulatedSource:
     def begin(self) -> None:
         """(Re)start at t = 0 with the scenario's own settings."""
         self.prep: Prepared = prepare(self.scenario, self.seed)
-        self.flight: Flight = take_off(self.scenario, self.prep, self.seed)
-        self.n_steps = self.flight.out_x.shape[0] - 1
+        self._area_every = max(1, round(CHUNK / self.scenario.dt))
+        """Steps between looks at the operating area: simulate's, so a run ends where its does;
+        and the most flown at once, the window's reach."""
+        self.flight: Flight = take_off(self.scenario, self.prep, self.seed, self._area_every)
+        self._tally: Tally = tally_for(self.scenario, self.flight)
+        self.n_steps = self.flight.n
         self._area = operating_area(self.scenario)
-        self._area_every = max(1, round(CHUNK / self.flight.dt))
-        """Steps between looks at the operating area: simulate's, so a run ends where its does."""
         self.finished = False
         self.outcome: str | None = None
         self.summary: dict[str, Any] | None = None
@@ -193,18 +208,12 @@ class SimulatedSource:
         self._camera_seen = 0
         self._clocks = {name: SensorClock() for name in SENSORS}
         nav = self.flight.navigation
-        self._logs: list[tuple[str, np.ndarray, int, int]] = []
-        """Each logged sensor's messages, steps between them and validity column."""
-        if nav is not None:
-            m, s = nav.mem, nav.suite
-            self._logs = [
-                ("dvl", m.log_dvl, s.every_dvl, dvl_sensor.VALID),
-                ("depth", m.log_depth, s.every_depth, depth_sensor.VALID),
-                ("gps", m.log_gps, s.every_gps, gps_sensor.VALID),
-                ("usbl", m.log_usbl, s.every_usbl, usbl_sensor.VALID),
-                ("photodetector", m.log_photodetector, s.every_photodetector, photo_sensor.VALID),
-            ]
+        self._logs = [
+            (name, log, every, VALID[name]) for name, (log, every) in self.flight.logs().items()
+        ]
+        """Each logged sensor's window of messages, steps between them and validity column."""
         self._log_rows = {name: 0 for name, *_ in self._logs}
+        """The next sample of each to publish."""
         self._altitude: float | None = None
         if nav is not None:
             nav.images = []
@@ -232,7 +241,7 @@ class SimulatedSource:
         frames: list[dict[str, Any]] = []
         ended = False
         while not ended and f.k < end:
-            stop = end
+            stop = min(end, f.k + self._area_every)
             if pilot is not None:
                 # an external controller's command acts from a tick to the next
                 if f.k % pilot.every == 0:
@@ -248,9 +257,9 @@ class SimulatedSource:
             )
             ended = not going or left or f.k >= self.n_steps
             if ended:
-                trace = land(f)
-                self.summary = summarise(self.scenario, self.seed, trace, f.g, 0.0)
-                self.summary.update(navigation_summary(f, trace))
+                land(f)
+                self.summary = summarise(self.scenario, self.seed, self._tally, f.g, 0.0)
+                self.summary.update(navigation_summary(f, self._tally))
                 self.summary.pop("wall_time_s", None)
                 self.summary.pop("real_time_factor", None)
             frames += [self._frame(k) for k in range(self._row, f.k + (1 if ended else 0))]
@@ -267,14 +276,16 @@ class SimulatedSource:
         return frames, events
 
     def _let_go(self) -> None:
-        """A finished run keeps its trace's last row only: the trace was for its frames and
-        its summary, both made now, and it is most of what a session holds (67 of 86 MiB for
-        an hour's run): a finished session waiting to be watched or deleted holds the rest."""
+        """A finished run keeps its window's last row only: the window was for its frames and
+        its summary, both made now; a finished session waiting to be watched or deleted holds
+        the rest."""
         f = self.flight
-        k = f.k
-        f.out_x, f.out_u, f.out_ref, f.out_est, f.out_mode = (
-            a[k : k + 1].copy() for a in (f.out_x, f.out_u, f.out_ref, f.out_est, f.out_mode)
+        r = f.row(f.k)
+        f.out_x, f.out_u, f.out_ref, f.out_est, f.out_mode, f.currents = (
+            a[r : r + 1].copy()
+            for a in (f.out_x, f.out_u, f.out_ref, f.out_est, f.out_mode, f.currents)
         )
+        f.k0 = f.k
 
     def _mode_events(self) -> list[dict[str, Any]]:
         nav = self.flight.navigation
@@ -341,10 +352,11 @@ class SimulatedSource:
             return
         t = k * self.dt
         for name, log, every, valid in self._logs:
-            last = min(k // every, log.shape[0] - 1)
+            base = self.flight.k0 // every  # the window's first sample
+            last = min(k // every, base + log.shape[0] - 1)
             row = self._log_rows[name]
             while row <= last:
-                msg = log[row]
+                msg = log[row - base]
                 if math.isfinite(msg[0]) and msg[0] <= t:
                     self._clocks[name].seen(float(msg[0]), bool(msg[valid]))
                     if self.publisher is not None:
@@ -357,9 +369,12 @@ class SimulatedSource:
                         )
                 row += 1
             self._log_rows[name] = row
-        messages = nav.camera_messages
-        while self._camera_seen < len(messages) and messages[self._camera_seen][0] <= t:
-            msg = messages[self._camera_seen]
+        messages, first = nav.camera_messages, nav.camera_first
+        while (
+            self._camera_seen < first + len(messages)
+            and messages[self._camera_seen - first][0] <= t
+        ):
+            msg = messages[self._camera_seen - first]
             self._clocks["camera"].seen(float(msg[0]), bool(msg[image_nav.VALID]))
             if self.publisher is not None:
                 self.publisher.sensor("camera", msg)
@@ -387,11 +402,12 @@ class SimulatedSource:
     def _make_frame(self, k: int) -> dict[str, Any]:
         f, p = self.flight, self.prep
         t = k * self.dt
-        x = f.out_x[k]
-        est = f.out_est[k]
+        r = f.row(k)
+        x = f.out_x[r]
+        est = f.out_est[r]
         navigated = f.navigation is not None
         # the filter picks its first mode in the first step; until then it is in mode I
-        mode = max(1, int(f.out_mode[k])) if navigated else 0
+        mode = max(1, int(f.out_mode[r])) if navigated else 0
         self._sensor_rows(k)
         if navigated:
             shown, v_ned = est[ESTIMATE], est[ESTIMATE_VELOCITY]
@@ -405,7 +421,7 @@ class SimulatedSource:
         if law.kind == DOCKING:
             if navigated:
                 assert f.navigation is not None
-                pose = dock_pose(f.navigation.suite.dock, t, p.currents[k])
+                pose = dock_pose(f.navigation.suite.dock, t, f.currents[r])
             else:
                 e = law.dock_entry
                 # plain floats: orjson writes no numpy scalars
@@ -415,7 +431,7 @@ class SimulatedSource:
         else:
             dock, distance = None, None
         used = in_use(mode)
-        heading, pitch, speed = f.out_ref[k, SETPOINT].tolist()
+        heading, pitch, speed = f.out_ref[r, SETPOINT].tolist()
         return {
             "type": "frame",
             "t": t,
@@ -432,14 +448,14 @@ class SimulatedSource:
             "mode": mode,
             "distance_to_dock": distance,
             "sensors": {name: self._clocks[name].status(t, name in used) for name in SENSORS},
-            "control": _control(f.out_u[k]),
+            "control": _control(f.out_u[r]),
             "actuators": _control(x[ACTUATORS]),
             "setpoint": {
                 "heading": _finite(heading),
                 "pitch": _finite(pitch),
                 "speed": _finite(speed),
             },
-            "current": p.currents[k].tolist(),
+            "current": f.currents[r].tolist(),
             "dock": dock,
             "position_error": _norm(est[0:3] - x[0:3]) if navigated else None,
             "fields": None,
@@ -453,7 +469,7 @@ class SimulatedSource:
         k = next_sample(self.flight)
         if parameters.current is not None:
             self._current_changes.append((k, parameters.current))
-            change_current(self.flight, self.scenario, self.seed, self._current_changes)
+            change_current(self.flight, self._current_changes)
             self.parameters = self.parameters.model_copy(update={"current": parameters.current})
         if parameters.autopilot is not None:
             change_autopilot(self.flight, self.scenario, parameters.autopilot)

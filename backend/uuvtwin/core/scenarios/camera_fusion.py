@@ -36,8 +36,9 @@ def camera_view(
     trace), rendered from the true pose. A watcher's view passes its own generator, so
     watching never changes the run."""
     k = flight.k if k is None else k
-    x, p = (flight.x if k == flight.k else flight.out_x[k]), flight.prep
-    pose = dock_pose(nav.suite.dock, k * flight.dt, p.currents[k])
+    r = flight.row(k)
+    x = flight.x if k == flight.k else flight.out_x[r]
+    pose = dock_pose(nav.suite.dock, k * flight.dt, flight.currents[r])
     light = np.array(light_position(nav.suite.dock, *pose))
     axis = np.array([-math.cos(pose[3]), -math.sin(pose[3]), 0.0])
     C = rotation(x[3], x[4], x[5])

@@ -50,10 +50,12 @@ def water(
     currents: np.ndarray,
     x: np.ndarray,
     k: int,
+    row: int,
     dt: float,
     wave_steps: int,
 ) -> tuple[float, float, float]:
-    """Water velocity (NED, m/s) at step k: the current plus the waves' orbital velocity.
+    """Water velocity (NED, m/s) at step k: the current (``row`` of the window ``currents``)
+    plus the waves' orbital velocity.
 
     The orbital velocity is sampled every ``wave_steps`` steps, at the vehicle's position
     of the moment, and interpolated linearly in between: wave periods are seconds and wave
@@ -72,9 +74,9 @@ def water(
     g[G_WAVE_K] = k0
     f = (k - k0) / wave_steps
     return (
-        currents[k, 0] + g[G_WAVE_A] + f * (g[G_WAVE_B] - g[G_WAVE_A]),
-        currents[k, 1] + g[G_WAVE_A + 1] + f * (g[G_WAVE_B + 1] - g[G_WAVE_A + 1]),
-        currents[k, 2] + g[G_WAVE_A + 2] + f * (g[G_WAVE_B + 2] - g[G_WAVE_A + 2]),
+        currents[row, 0] + g[G_WAVE_A] + f * (g[G_WAVE_B] - g[G_WAVE_A]),
+        currents[row, 1] + g[G_WAVE_A + 1] + f * (g[G_WAVE_B + 1] - g[G_WAVE_A + 1]),
+        currents[row, 2] + g[G_WAVE_A + 2] + f * (g[G_WAVE_B + 2] - g[G_WAVE_A + 2]),
     )
 
 
@@ -180,16 +182,17 @@ def move(
     x: np.ndarray,
     u_cmd: np.ndarray,
     k: int,
+    row: int,
     dt: float,
     wave_steps: int,
     work: np.ndarray,
     faults: Faults,
 ) -> tuple[bool, Vec3, Vec3, VehicleModel]:
-    """The truth's step k: the faults' windows moved on and applied to the command, the
-    vehicle and the water; water, one RK4 step of x in place (work[0] keeps the derivative
-    at its start), the dock's entry-plane test. Returns whether the nose crossed it, the
-    water velocity at the step's end, its rate over the step and the vehicle as it flew
-    (for the IMU's truth)."""
+    """The truth's step k (``row`` of the flight's window): the faults' windows moved on
+    and applied to the command, the vehicle and the water; water, one RK4 step of x in
+    place (work[0] keeps the derivative at its start), the dock's entry-plane test. Returns
+    whether the nose crossed it, the water velocity at the step's end, its rate over the
+    step and the vehicle as it flew (for the IMU's truth)."""
     t = k * dt
     e = law.dock_entry
     near = math.sqrt((x[0] - e[0]) ** 2 + (x[1] - e[1]) ** 2 + (x[2] - e[2]) ** 2)
@@ -198,9 +201,9 @@ def move(
     vehicle = vehicle_faults(faults, m)
     extra0 = water_faults(faults, t, x[2])
     extra1 = water_faults(faults, t + dt, x[2])
-    faults.water[k, 0], faults.water[k, 1], faults.water[k, 2] = extra0
-    water0 = water(ocean, g, currents, x, k, dt, wave_steps)
-    water1 = water(ocean, g, currents, x, k + 1, dt, wave_steps)
+    faults.water[row, 0], faults.water[row, 1], faults.water[row, 2] = extra0
+    water0 = water(ocean, g, currents, x, k, row, dt, wave_steps)
+    water1 = water(ocean, g, currents, x, k + 1, row + 1, dt, wave_steps)
     water0 = (water0[0] + extra0[0], water0[1] + extra0[1], water0[2] + extra0[2])
     water1 = (water1[0] + extra1[0], water1[1] + extra1[1], water1[2] + extra1[2])
     if law.kind == DOCKING:
@@ -227,7 +230,8 @@ class World(NamedTuple):
     autopilot: Autopilot
     law: MissionLaw
     currents: np.ndarray
-    """(N + 1, 3) the current at each step, NED (m/s)."""
+    """(rows, 3) the current at each step of the flight's window (row 0 at step
+    ``Rows.k0``), NED (m/s)."""
     dt: float
     wave_steps: int
     """Steps between two samples of the waves' orbital velocity."""
@@ -244,26 +248,29 @@ class Carried(NamedTuple):
 
 
 class Rows(NamedTuple):
-    """The trace rows a flight writes, row k at t = k dt (layouts in :mod:`.rows`)."""
+    """The window of trace rows a flight writes: row r at step k0 + r, t = (k0 + r) dt
+    (layouts in :mod:`.rows`). The faults' current and the world's current share it."""
 
     x: np.ndarray
     u: np.ndarray
     ref: np.ndarray
     est: np.ndarray
     mode: np.ndarray
+    k0: int
 
 
 @jit
 def fly(world: World, carried: Carried, rows: Rows, k_begin: int, k_end: int) -> int:
-    """Steps k_begin..k_end-1 in place; row k of the outputs holds the state at t = k dt,
-    the command applied from then and the target point. Returns the next k, which is less
-    than k_end when the vehicle crossed the dock's entry plane (that state is row k)."""
+    """Steps k_begin..k_end-1 in place; row k - k0 of the outputs holds the state at
+    t = k dt, the command applied from then and the target point. Returns the next k, which
+    is less than k_end when the vehicle crossed the dock's entry plane (that state is row
+    k - k0)."""
     # the caller holds them through the call: the loop moves no reference counts
     world, carried, rows = borrowed(world), borrowed(carried), borrowed(rows)
     m, ocean, path, ap, law = world.model, world.ocean, world.path, world.autopilot, world.law
     currents, dt, wave_steps = world.currents, world.dt, world.wave_steps
     x, pid, g, faults = carried.x, carried.pid, carried.g, carried.faults
-    out_x, out_u, out_ref = rows.x, rows.u, rows.ref
+    out_x, out_u, out_ref, k0 = rows.x, rows.u, rows.ref, rows.k0
     u_cmd = np.zeros(3)
     work = np.zeros((5, STATE_SIZE))  # RK4 scratch
     for k in range(k_begin, k_end):
@@ -275,7 +282,7 @@ def fly(world: World, carried: Carried, rows: Rows, k_begin: int, k_end: int) ->
         )
         s_target = steer(ap, path, law, g, pid, k, dt, x[0:6], v_ned, u_cmd)
 
-        record(path, k, x, u_cmd, s_target, g, out_x, out_u, out_ref)
-        if move(m, ocean, law, g, currents, x, u_cmd, k, dt, wave_steps, work, faults)[0]:
+        record(path, k - k0, x, u_cmd, s_target, g, out_x, out_u, out_ref)
+        if move(m, ocean, law, g, currents, x, u_cmd, k, k - k0, dt, wave_steps, work, faults)[0]:
             return k + 1
     return k_end

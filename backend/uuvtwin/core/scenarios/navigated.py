@@ -127,7 +127,8 @@ class NavMemory(NamedTuple):
     """(MAX_EVENTS, 3): t (s), mode, estimated distance to the dock (m)."""
     work: Workspace
     log_dvl: np.ndarray
-    """Every message as it came, one row per sample (NaN where none was taken)."""
+    """Every message as it came, one row per sample of the flight's window: the sample at
+    step k in row k // every - k0 // every (NaN where none was taken)."""
     log_depth: np.ndarray
     log_gps: np.ndarray
     log_usbl: np.ndarray
@@ -169,6 +170,7 @@ def fly_navigated(
     law, currents, dt, wave_steps = world.law, world.currents, world.dt, world.wave_steps
     x, pid, g, faults = carried.x, carried.pid, carried.g, carried.faults
     out_x, out_u, out_ref, out_est, out_mode = rows.x, rows.u, rows.ref, rows.est, rows.mode
+    k0 = rows.k0
     u_cmd = np.zeros(3)
     work = np.zeros((5, STATE_SIZE))
     x0 = np.empty(STATE_SIZE)
@@ -177,27 +179,28 @@ def fly_navigated(
     origin = nav.filter.origin
     for k in range(k_begin, k_end):
         t = k * dt
+        row = k - k0  # the step's row in the window
         mode = int(mem.status[S_MODE])
         looking = int(mem.status[S_BY_DISTANCE])  # the sensors switched on by distance
         if looking >= MEDIUM_SHORT and k % suite.every_camera == 0 and k != camera_done:
             return -(k + 1)
         v_est = external_pose(g, t, eta_est, estimate(nav, mem, eta_est))
         s_target = steer(ap, path, law, g, pid, k, dt, eta_est, v_est, u_cmd)
-        record(path, k, x, u_cmd, s_target, g, out_x, out_u, out_ref)
+        record(path, row, x, u_cmd, s_target, g, out_x, out_u, out_ref)
         x0[:] = x
         for i in range(6):
-            out_est[k, i] = eta_est[i]
+            out_est[row, i] = eta_est[i]
         for i in range(3):
-            out_est[k, EST_VELOCITY + i] = v_est[i]
+            out_est[row, EST_VELOCITY + i] = v_est[i]
         for i in range(mem.P.shape[0]):
-            out_est[k, EST_SIGMA + i] = math.sqrt(mem.P[i, i])
-        out_mode[k] = mode
+            out_est[row, EST_SIGMA + i] = math.sqrt(mem.P[i, i])
+        out_mode[row] = mode
 
         # the truth: the dock sways, the vehicle moves
-        pose = dock_pose(suite.dock, t, currents[k])
+        pose = dock_pose(suite.dock, t, currents[row])
         place_dock(g, pose[0], pose[1], pose[2], pose[3])
         crossed, water1, rate, vehicle = move(
-            m, ocean, law, g, currents, x, u_cmd, k, dt, wave_steps, work, faults
+            m, ocean, law, g, currents, x, u_cmd, k, row, dt, wave_steps, work, faults
         )
         state_derivative(vehicle, ocean, t + dt, x, u_cmd, water1, rate, end)
 
@@ -229,7 +232,7 @@ def fly_navigated(
         t1 = k1 * dt
         if k1 % suite.every_depth == 0:
             depth_sensor.depth_measure(t1, x[2], suite.depth, rng, mem.depth_msg)
-            mem.log_depth[k1 // suite.every_depth] = mem.depth_msg
+            mem.log_depth[k1 // suite.every_depth - k0 // suite.every_depth] = mem.depth_msg
             nis = math.nan
             if mem.depth_msg[depth_sensor.VALID]:
                 nis = fuse_depth(
@@ -244,7 +247,7 @@ def fly_navigated(
         if k1 % suite.every_dvl == 0:
             dvl_sensor.dvl_measure(t1, x[0:6], x[6:12], seabed, suite.dvl, rng, mem.dvl_msg)
             dvl_faults(faults, mem.dvl_msg, suite.dvl)
-            mem.log_dvl[k1 // suite.every_dvl] = mem.dvl_msg
+            mem.log_dvl[k1 // suite.every_dvl - k0 // suite.every_dvl] = mem.dvl_msg
             nis = math.nan
             if mem.dvl_msg[dvl_sensor.VALID]:
                 # the velocity of the body's origin: take out the lever arm omega x r
@@ -260,7 +263,7 @@ def fly_navigated(
             lat, lon, h = ned_to_geodetic(origin, x[0], x[1], x[2])
             gps_sensor.gps_measure(t1, lat, lon, h, x[2], suite.gps, rng, mem.gps_msg)
             gps_faults(faults, mem.gps_msg)
-            mem.log_gps[k1 // suite.every_gps] = mem.gps_msg
+            mem.log_gps[k1 // suite.every_gps - k0 // suite.every_gps] = mem.gps_msg
             if mem.gps_msg[gps_sensor.VALID]:
                 n, e, d = geodetic_to_ned(
                     origin,
@@ -280,12 +283,12 @@ def fly_navigated(
                     mem.work,
                 )
         if mode >= MEDIUM_LONG and k1 % suite.every_usbl == 0 and mem.status[S_USBL_PENDING] == 0:
-            pose1 = dock_pose(suite.dock, t1, currents[k1])
+            pose1 = dock_pose(suite.dock, t1, currents[row + 1])
             usbl_sensor.usbl_measure(t1, x[0:3].copy(), pose1, suite.usbl, rng, mem.usbl_msg)
             usbl_faults(faults, mem.usbl_msg)
             notice(faults, S_USBL, t1, True, math.nan)
             mem.status[S_USBL_PENDING] = mem.usbl_msg[usbl_sensor.VALID]
-            mem.log_usbl[k1 // suite.every_usbl] = mem.usbl_msg
+            mem.log_usbl[k1 // suite.every_usbl - k0 // suite.every_usbl] = mem.usbl_msg
         if mem.status[S_USBL_PENDING] and t1 >= mem.usbl_msg[usbl_sensor.T_DELIVERED]:
             # the fix is where the vehicle was when it replied: carry it to now
             v = ins_velocity_tangent(mem.ins, origin)
@@ -313,7 +316,9 @@ def fly_navigated(
                 t1, sensor, C, light, axis, optics, suite.photodetector, rng, mem.photo_msg
             )
             photodetector_faults(faults, mem.photo_msg)
-            mem.log_photodetector[k1 // suite.every_photodetector] = mem.photo_msg
+            mem.log_photodetector[
+                k1 // suite.every_photodetector - k0 // suite.every_photodetector
+            ] = mem.photo_msg
             nis = math.nan
             if mem.photo_msg[photo_sensor.VALID]:
                 mem.status[S_LIGHT_SAW] = t1

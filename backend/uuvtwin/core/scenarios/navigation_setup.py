@@ -42,10 +42,13 @@ class Navigation:
     camera: CameraSettings
     camera_sigma: float
     camera_messages: list[np.ndarray]
+    """The camera's messages since the flight's window last moved (its takers had the rest)."""
     images: list[tuple[np.ndarray, np.ndarray]] | None = None
     """When a list: each camera message's (image, message), for a recorder to drain."""
     camera_done: int = -1
     """The step of the last camera message fused."""
+    camera_first: int = 0
+    """How many messages came before ``camera_messages[0]``."""
 
 
 def _every(rate: float, dt: float) -> int:
@@ -53,14 +56,14 @@ def _every(rate: float, dt: float) -> int:
 
 
 def _log(n_steps: int, every: int, size: int) -> np.ndarray:
-    return np.full((n_steps // every + 1, size), np.nan)
+    # the window's steps k0..k0+n hold samples k0 // every .. (k0 + n) // every
+    return np.full((n_steps // every + 2, size), np.nan)
 
 
-def navigation_for(scenario: Scenario, prep: Prepared, seed: int) -> Navigation:
+def navigation_for(scenario: Scenario, prep: Prepared, seed: int, n: int) -> Navigation:
     """Compile the sensors and start the filter near the truth (its initial errors drawn
-    from the filter's own initial uncertainty)."""
+    from the filter's own initial uncertainty), with logs for windows of n + 1 steps."""
     rng = streams(seed)
-    n = round(scenario.duration / scenario.dt)
     sensors, env, dt = scenario.sensors, scenario.environment, scenario.dt
     law = prep.law
     dock = compile_dock(

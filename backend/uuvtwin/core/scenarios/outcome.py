@@ -24,6 +24,7 @@ import numpy as np
 
 from uuvtwin.core.scenarios.mission import G_COURSE, G_CROSSED, G_HEADING, G_RADIAL
 from uuvtwin.core.scenarios.models import DockingMission, Scenario
+from uuvtwin.core.scenarios.tally import Tally
 from uuvtwin.core.vehicle.hull import myring_radius
 from uuvtwin.core.vehicle.remus100 import VehicleSettings
 
@@ -57,14 +58,11 @@ def hull_sweep(vehicle: VehicleSettings, crab: float) -> float:
     return float(np.max(x * abs(math.sin(crab)) + r * math.cos(crab)))
 
 
-def outcome(
-    scenario: Scenario, g: np.ndarray, t: np.ndarray, eta: np.ndarray, finite: bool
-) -> tuple[str, str]:
-    """(outcome, reason) of a run from its guidance memory g and its trace (t, eta)."""
+def outcome(scenario: Scenario, g: np.ndarray, tally: Tally) -> tuple[str, str]:
+    """(outcome, reason) of a run from its guidance memory g and its trace's tally."""
     mission = scenario.mission
-    if not finite:
-        bad = np.flatnonzero(~np.all(np.isfinite(eta), axis=1))
-        when = t[bad[0]] if bad.size else t[-1]
+    if not tally.finite:
+        when = tally.t_last if tally.t_unfinite is None else tally.t_unfinite
         return "diverged", f"the vehicle's state stopped being finite at t = {when:.1f} s"
     if not isinstance(mission, DockingMission):
         return "completed", f"flew the {scenario.duration:g} s"
@@ -93,14 +91,12 @@ def outcome(
             f"entered {radial:.2f} m off the axis, heading {heading:.1f} deg and course "
             f"{course:.1f} deg off it"
         )
-    entry = np.array(mission.dock_position)
-    distance = np.linalg.norm(eta[:, 0:3] - entry, axis=1)
-    closest = int(np.argmin(distance))
-    nearest = f"closest {distance[closest]:.1f} m from the entry at t = {t[closest]:.0f} s"
+    distance, when = tally.closest
+    nearest = f"closest {distance:.1f} m from the entry at t = {when:.0f} s"
     area = operating_area(scenario)
-    if outside(area, float(eta[-1, 0]), float(eta[-1, 1])):
+    if outside(area, float(tally.eta_last[0]), float(tally.eta_last[1])):
         return "left_area", (
             f"left the operating area (the start and the dock +- {mission.area_margin:g} m) "
-            f"at t = {t[-1]:.0f} s; {nearest}"
+            f"at t = {tally.t_last:.0f} s; {nearest}"
         )
     return "timeout", (f"no entry into the dock within the {scenario.duration:g} s; {nearest}")

@@ -5,13 +5,16 @@ for the current, the waves, the seabed, the sensors, the camera, the navigation 
 faults, so adding a random component elsewhere never changes these.
 """
 
+import copy
+from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
 from uuvtwin.core.control.autopilot import Autopilot, autopilot
 from uuvtwin.core.control.guidance import Path
-from uuvtwin.core.environment.current import CurrentProcess
+from uuvtwin.core.environment.current import CurrentProcess, CurrentSettings
 from uuvtwin.core.environment.sea import Sea, sea
 from uuvtwin.core.environment.seabed import Seabed, seabed_from_settings
 from uuvtwin.core.environment.waves import wave_field
@@ -30,9 +33,41 @@ class Prepared:
     path: Path
     autopilot: Autopilot
     law: MissionLaw
-    currents: np.ndarray
+    current: CurrentProcess
+    """The current at t = 0 (a flight draws its steps' from a copy)."""
+    dt: float
+    steps: int
     x0: np.ndarray
     seabed: Seabed
+
+    @cached_property
+    def currents(self) -> np.ndarray:
+        """(steps + 1, 3) the current at every step of the run, drawn whole (a flight draws
+        only its window's: :func:`draw_current`)."""
+        return draw_current(copy.deepcopy(self.current), (), 0, self.steps + 1, self.dt)
+
+
+def draw_current(
+    process: CurrentProcess,
+    changes: Sequence[tuple[int, CurrentSettings]],
+    k_from: int,
+    k_to: int,
+    dt: float,
+) -> np.ndarray:
+    """(k_to - k_from, 3) the current at steps k_from..k_to-1 from ``process`` standing at
+    step k_from (moved on to k_to), its settings changed at the steps of ``changes``
+    (ascending) that fall in that span. The current is the same drawn in any spans: each
+    step draws its own two normals."""
+    out = np.empty((k_to - k_from, 3))
+    k = k_from
+    for k_change, settings in [*changes, (k_to, None)]:
+        if not k_from <= k_change < k_to and settings is not None:
+            continue
+        out[k - k_from : k_change - k_from] = process.sample(dt, k_change - k)
+        if settings is not None:
+            process.update_settings(settings)
+        k = k_change
+    return out
 
 
 def streams(seed: int) -> dict[str, np.random.Generator]:
@@ -59,7 +94,6 @@ def prepare(scenario: Scenario, seed: int) -> Prepared:
     vehicle = scenario.vehicle
     path, law = plan(scenario, x0)
     environment = scenario.environment
-    currents = CurrentProcess(environment.current, rng["current"]).sample(scenario.dt, n_steps + 1)
     seabed = seabed_from_settings(environment.seabed, rng["seabed"])
     check_clearance(scenario, seabed)
     return Prepared(
@@ -68,7 +102,9 @@ def prepare(scenario: Scenario, seed: int) -> Prepared:
         path=path,
         autopilot=autopilot(scenario.autopilot, vehicle, scenario.dt),
         law=law,
-        currents=currents,
+        current=CurrentProcess(environment.current, rng["current"]),
+        dt=scenario.dt,
+        steps=n_steps,
         x0=x0,
         seabed=seabed,
     )

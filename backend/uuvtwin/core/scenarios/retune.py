@@ -11,9 +11,9 @@ import numpy as np
 
 from uuvtwin.core.control.autopilot import AutopilotSettings, autopilot
 from uuvtwin.core.environment.current import CurrentProcess, CurrentSettings
-from uuvtwin.core.scenarios.flight import Flight
+from uuvtwin.core.scenarios.flight import Flight, draw_window_current
 from uuvtwin.core.scenarios.models import Scenario
-from uuvtwin.core.scenarios.prepared import streams
+from uuvtwin.core.scenarios.prepared import draw_current, streams
 
 
 def currents_with_changes(
@@ -24,34 +24,18 @@ def currents_with_changes(
     n: int,
 ) -> np.ndarray:
     """(n, 3) the current at steps 0..n-1 when its settings change at the given steps
-    (ascending). With no changes this is exactly what :func:`prepared.prepare` draws."""
+    (ascending, clipped into the run). With no changes this is exactly what
+    :attr:`prepared.Prepared.currents` draws."""
     process = CurrentProcess(first, streams(seed)["current"])
-    out = np.empty((n, 3))
-    k = 0
-    for k_change, settings in [*changes, (n, None)]:
-        k_change = min(max(k_change, k), n)
-        out[k:k_change] = process.sample(dt, k_change - k)
-        if settings is not None:
-            process.update_settings(settings)
-        k = k_change
-    return out
+    return draw_current(process, [(min(max(k, 0), n), s) for k, s in changes], 0, n, dt)
 
 
-def change_current(
-    flight: Flight,
-    scenario: Scenario,
-    seed: int,
-    changes: Sequence[tuple[int, CurrentSettings]],
-) -> int:
+def change_current(flight: Flight, changes: Sequence[tuple[int, CurrentSettings]]) -> int:
     """Redraw the current from the flight's next sample on, with every change so far
     (the last one new); returns the step it acts from."""
-    currents = flight.prep.currents
-    k_from = changes[-1][0]
-    redrawn = currents_with_changes(
-        scenario.environment.current, changes, seed, flight.dt, currents.shape[0]
-    )
-    currents[k_from:] = redrawn[k_from:]
-    return k_from
+    flight.current_changes = list(changes)
+    draw_window_current(flight)
+    return changes[-1][0]
 
 
 def change_autopilot(flight: Flight, scenario: Scenario, settings: AutopilotSettings) -> None:

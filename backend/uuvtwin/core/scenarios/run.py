@@ -20,7 +20,8 @@ from uuvtwin.core.scenarios.navigation_setup import Navigation
 from uuvtwin.core.scenarios.outcome import operating_area, outside
 from uuvtwin.core.scenarios.prepared import Prepared, initial_state, prepare, streams
 from uuvtwin.core.scenarios.summary import navigation_summary, summarise
-from uuvtwin.core.scenarios.trace import Trace, land, sample_path
+from uuvtwin.core.scenarios.tally import Tally, tally_for
+from uuvtwin.core.scenarios.trace import Trace, Whole, land, sample_path
 
 __all__ = [
     "CHUNK",
@@ -28,6 +29,7 @@ __all__ = [
     "Navigation",
     "Prepared",
     "RunResult",
+    "Tally",
     "Trace",
     "advance",
     "camera_view",
@@ -43,6 +45,7 @@ __all__ = [
     "streams",
     "summarise",
     "take_off",
+    "tally_for",
 ]
 
 
@@ -67,9 +70,12 @@ def simulate(
     """Run a scenario to its end (duration, or the dock's entry plane)."""
     wall0 = time.perf_counter()
     prep = prepare(scenario, seed)
-    flight = take_off(scenario, prep, seed)
-    n = flight.out_x.shape[0] - 1
-    per_chunk = max(1, round(chunk / flight.dt))
+    per_chunk = max(1, round(chunk / scenario.dt))
+    flight = take_off(scenario, prep, seed, per_chunk)
+    tally = tally_for(scenario, flight)
+    whole = Whole()
+    flight.takers.append(whole.take)
+    n = flight.n
     area = operating_area(scenario)
     while flight.k < n:
         going = advance(flight, min(n, flight.k + per_chunk))
@@ -77,7 +83,7 @@ def simulate(
             progress(flight.k * flight.dt, scenario.duration)
         if not going or outside(area, float(flight.x[0]), float(flight.x[1])):
             break
-    trace = land(flight)
-    summary = summarise(scenario, seed, trace, flight.g, time.perf_counter() - wall0)
-    summary.update(navigation_summary(flight, trace))
-    return RunResult(summary=summary, trace=trace, seabed=prep.seabed)
+    land(flight)
+    summary = summarise(scenario, seed, tally, flight.g, time.perf_counter() - wall0)
+    summary.update(navigation_summary(flight, tally))
+    return RunResult(summary=summary, trace=whole.trace(flight), seabed=prep.seabed)

@@ -1,4 +1,5 @@
-"""What a run's summary says: the mission's figures, the outcome, the navigation's."""
+"""What a run's summary says: the mission's figures, the outcome, the navigation's; made from
+the run's tally (:mod:`.tally`), whether its rows were flown in a moving window or kept."""
 
 import math
 from typing import Any
@@ -12,11 +13,10 @@ from uuvtwin.core.scenarios.mission import G_COURSE, G_CROSSED, G_HEADING, G_RAD
 from uuvtwin.core.scenarios.models import DockingMission, Scenario, SpiralMission
 from uuvtwin.core.scenarios.navigated import S_EVENTS
 from uuvtwin.core.scenarios.outcome import outcome
-from uuvtwin.core.scenarios.trace import Trace
-from uuvtwin.core.sensors import image_nav
+from uuvtwin.core.scenarios.tally import Tally
 
 
-def navigation_summary(flight: Flight, trace: Trace) -> dict[str, Any]:
+def navigation_summary(flight: Flight, tally: Tally) -> dict[str, Any]:
     """Mode hand-overs and estimate errors (null when the run flew on the true state)."""
     nav = flight.navigation
     events = fault_events(flight.faults)
@@ -32,47 +32,38 @@ def navigation_summary(flight: Flight, trace: Trace) -> dict[str, Any]:
         {"t_s": float(t), "mode": NAMES[int(mode)], "distance_m": float(d)}
         for t, mode, d in nav.mem.events[:n]
     ]
-    error = np.linalg.norm(trace.estimate[:, 0:3] - trace.eta[:, 0:3], axis=1)
-    per_mode = {
-        NAMES[mode]: float(np.max(error[trace.mode == mode]))
-        for mode in NAMES
-        if np.any(trace.mode == mode)
-    }
+    per_mode = {NAMES[mode]: tally.error_max[mode] for mode in NAMES if mode in tally.error_max}
     return {
         "nav_mode_transitions": transitions,
         "max_position_error_m": per_mode,
-        "final_estimate_error_m": float(error[-1]),
-        "camera_messages": len(nav.camera_messages),
-        "camera_detections": int(sum(m[image_nav.VALID] for m in nav.camera_messages)),
+        "final_estimate_error_m": tally.error_last,
+        "camera_messages": tally.camera_messages,
+        "camera_detections": tally.camera_detections,
         "fault_events": events,
     }
 
 
 def summarise(
-    scenario: Scenario, seed: int, trace: Trace, g: np.ndarray, wall: float
+    scenario: Scenario, seed: int, tally: Tally, g: np.ndarray, wall: float
 ) -> dict[str, Any]:
-    finite = bool(
-        np.all(np.isfinite(trace.eta))
-        and np.all(np.isfinite(trace.nu))
-        and np.all(np.isfinite(trace.u))
-    )
     mission = scenario.mission
+    t_end = tally.t_last
     summary: dict[str, Any] = {
         "scenario": scenario.name,
         "seed": seed,
-        "sim_time_s": float(trace.t[-1]),
+        "sim_time_s": t_end,
         "wall_time_s": wall,
-        "real_time_factor": float(trace.t[-1]) / wall if wall > 0 else None,
-        "finite": finite,
+        "real_time_factor": t_end / wall if wall > 0 else None,
+        "finite": tally.finite,
         "docked": None,
         "time_to_dock_s": None,
         "terminal_radial_error_m": None,
         "terminal_heading_error_deg": None,
         "tracking_rms_m": None,
         "tracking_max_m": None,
-        "max_depth_m": float(np.nanmax(trace.eta[:, 2])),
+        "max_depth_m": tally.max_depth,
     }
-    summary["outcome"], summary["outcome_reason"] = outcome(scenario, g, trace.t, trace.eta, finite)
+    summary["outcome"], summary["outcome_reason"] = outcome(scenario, g, tally)
     if isinstance(mission, DockingMission):
         crossed = bool(g[G_CROSSED])
         docked = summary["outcome"] == "docked"
@@ -85,13 +76,11 @@ def summarise(
             summary["terminal_course_error_deg"] = math.degrees(g[G_COURSE])
     else:
         assert isinstance(mission, SpiralMission)
-        started = np.flatnonzero(np.isfinite(trace.desired[:, 0]))
-        if started.size:
-            t_start = trace.t[started[0]]
-            window = started[trace.t[started] >= t_start + mission.settle_time]
-            if window.size:
-                err = np.linalg.norm(trace.eta[window, 0:3] - trace.desired[window], axis=1)
-                summary["tracking_rms_m"] = float(np.sqrt(np.mean(err**2)))
-                summary["tracking_max_m"] = float(np.max(err))
-            summary["spiral_start_s"] = float(t_start)
+        tracking = tally.tracking
+        assert tracking is not None
+        if tracking.t_start is not None:
+            if tracking.count:
+                summary["tracking_rms_m"] = tracking.rms()
+                summary["tracking_max_m"] = tracking.worst
+            summary["spiral_start_s"] = tracking.t_start
     return summary

@@ -1,7 +1,8 @@
-"""A flight's outputs as the trace of the run, sample by sample."""
+"""A flight's outputs as the trace of the run, sample by sample: a block of its window's rows
+(:func:`rows_of`, what its takers read), or the whole run put together from them
+(:class:`Whole`, for a caller that wants it all)."""
 
-import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -9,7 +10,7 @@ import numpy as np
 from uuvtwin.core._jit import jit
 from uuvtwin.core.control.guidance import Path, path_point
 from uuvtwin.core.faults import water_faults
-from uuvtwin.core.scenarios.flight import Flight, settle
+from uuvtwin.core.scenarios.flight import Flight, hand_on, settle
 from uuvtwin.core.scenarios.mission import G_S, target_distance
 from uuvtwin.core.scenarios.rows import (
     DESIRED,
@@ -55,6 +56,10 @@ class Trace:
         np.savez_compressed(file, **arrays)
 
 
+SAMPLED = tuple(f.name for f in fields(Trace) if f.name not in ("path", "sensors"))
+"""The trace's fields with one row a step."""
+
+
 @jit
 def sample_path(path: Path, length: float, step: float) -> np.ndarray:
     """Points every ``step`` metres of arc from the start to ``length`` (for drawing)."""
@@ -65,49 +70,83 @@ def sample_path(path: Path, length: float, step: float) -> np.ndarray:
     return out
 
 
-def land(flight: Flight) -> Trace:
-    """The trace up to the flight's last state (the row at step k)."""
-    k, p, g = flight.k, flight.prep, flight.g
-    settle(flight)
-    s_target = target_distance(p.law, g, k * flight.dt, float(g[G_S]))
-    if not math.isnan(s_target):
-        flight.out_ref[k, DESIRED] = path_point(p.path, s_target)
-    flight.faults.water[k] = water_faults(flight.faults, k * flight.dt, float(flight.x[2]))
-    rows = k + 1
+def rows_of(flight: Flight, k_from: int, k_to: int) -> Trace:
+    """Steps k_from..k_to-1 of the flight's window (views but for t and the current; no
+    path, no sensors)."""
+    a, b = flight.row(k_from), flight.row(k_to - 1) + 1
+    x, est = flight.out_x[a:b], flight.out_est[a:b]
     return Trace(
-        t=np.arange(rows) * flight.dt,
-        eta=flight.out_x[:rows, ETA],
-        nu=flight.out_x[:rows, NU],
-        actuators=flight.out_x[:rows, ACTUATORS],
-        u=flight.out_u[:rows],
-        desired=flight.out_ref[:rows, DESIRED],
-        setpoint=flight.out_ref[:rows, SETPOINT],
-        current=p.currents[:rows] + flight.faults.water[:rows],
-        path=sample_path(p.path, float(g[G_S]) + 50.0, 1.0),
-        estimate=flight.out_est[:rows, ESTIMATE],
-        estimate_velocity=flight.out_est[:rows, ESTIMATE_VELOCITY],
-        estimate_sigma=flight.out_est[:rows, ESTIMATE_SIGMA],
-        mode=flight.out_mode[:rows],
-        sensors=sensor_logs(flight, k),
+        t=np.arange(k_from, k_to) * flight.dt,
+        eta=x[:, ETA],
+        nu=x[:, NU],
+        actuators=x[:, ACTUATORS],
+        u=flight.out_u[a:b],
+        desired=flight.out_ref[a:b, DESIRED],
+        setpoint=flight.out_ref[a:b, SETPOINT],
+        current=flight.currents[a:b] + flight.faults.water[a:b],
+        path=np.empty((0, 3)),
+        estimate=est[:, ESTIMATE],
+        estimate_velocity=est[:, ESTIMATE_VELOCITY],
+        estimate_sigma=est[:, ESTIMATE_SIGMA],
+        mode=flight.out_mode[a:b],
+        sensors={},
     )
 
 
-def sensor_logs(flight: "Flight", k: int) -> dict[str, np.ndarray]:
-    """The messages each sensor produced up to step k (rows where none was due are left out)."""
-    nav = flight.navigation
-    if nav is None:
-        return {}
-    m = nav.mem
-    logs = {
-        "dvl": m.log_dvl,
-        "depth": m.log_depth,
-        "gps": m.log_gps,
-        "usbl": m.log_usbl,
-        "photodetector": m.log_photodetector,
-    }
-    out = {
-        name: log[np.isfinite(log[:, 0]) & (log[:, 0] <= k * flight.dt)]
-        for name, log in logs.items()
-    }
-    out["camera"] = np.array(nav.camera_messages).reshape(-1, len(image_nav.FIELDS))
-    return out
+def land(flight: Flight) -> None:
+    """The run ends at the flight's step: its row completed and handed on with the rest."""
+    k, p, g = flight.k, flight.prep, flight.g
+    settle(flight)
+    r = flight.row(k)
+    s_target = target_distance(p.law, g, k * flight.dt, float(g[G_S]))
+    if not np.isnan(s_target):
+        flight.out_ref[r, DESIRED] = path_point(p.path, s_target)
+    flight.faults.water[r] = water_faults(flight.faults, k * flight.dt, float(flight.x[2]))
+    hand_on(flight, k + 1)
+
+
+@dataclass
+class Whole:
+    """The whole trace of a flight, put together from what its window hands on (a taker:
+    :meth:`take`); as much memory as the run is long."""
+
+    rows: dict[str, np.ndarray] = field(default_factory=dict)
+    logs: dict[str, np.ndarray] = field(default_factory=dict)
+    camera: list[np.ndarray] = field(default_factory=list)
+
+    def take(self, flight: Flight, k_from: int, k_to: int) -> None:
+        block = rows_of(flight, k_from, k_to)
+        for name in SAMPLED:
+            part = getattr(block, name)
+            whole = self.rows.get(name)
+            if whole is None:
+                whole = self.rows[name] = np.empty((flight.n + 1, *part.shape[1:]))
+            whole[k_from:k_to] = part
+        for name, (log, every) in flight.logs().items():
+            # the samples of steps k_from..k_to-1 (sample j is taken at step j every)
+            j_from, j_to = -(-k_from // every), -(-k_to // every)
+            whole = self.logs.get(name)
+            if whole is None:
+                whole = self.logs[name] = np.full((flight.n // every + 1, log.shape[1]), np.nan)
+            base = flight.k0 // every
+            whole[j_from:j_to] = log[j_from - base : j_to - base]
+        nav = flight.navigation
+        if nav is not None:
+            seen = len(self.camera) - nav.camera_first
+            self.camera += nav.camera_messages[seen:]
+
+    def trace(self, flight: Flight) -> Trace:
+        """The trace up to the flight's last step (handed on by :func:`land`)."""
+        rows = flight.taken
+        t_end = (rows - 1) * flight.dt
+        sensors: dict[str, np.ndarray] = {}
+        if flight.navigation is not None:
+            sensors = {
+                name: log[np.isfinite(log[:, 0]) & (log[:, 0] <= t_end)]
+                for name, log in self.logs.items()
+            }
+            sensors["camera"] = np.array(self.camera).reshape(-1, len(image_nav.FIELDS))
+        path = sample_path(flight.prep.path, float(flight.g[G_S]) + 50.0, 1.0)
+        return Trace(
+            **{name: self.rows[name][:rows] for name in SAMPLED}, path=path, sensors=sensors
+        )
