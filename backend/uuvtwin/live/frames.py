@@ -213,11 +213,13 @@ class _Run:
     def __init__(self, times: np.ndarray) -> None:
         self.n = len(times)
         self.times = times
+        self.at: list[float] = times.tolist()
         self.cursor = 0
         """positions before this are applied"""
         self._has: list[np.ndarray] = []
         self.apply: list[Callable[[int], None]] = []
-        self.lasts = np.empty((0, self.n), dtype=np.int64)
+        self.lasts = np.empty((self.n, 0), dtype=np.int64)
+        """per position, per channel: the last position at or before it that feeds it"""
         self.fixes: list[tuple[int, Callable[[], tuple[float, float, float]]]] = []
         self.next_fix = 0
 
@@ -231,7 +233,7 @@ class _Run:
     def close(self) -> None:
         index = np.arange(self.n)
         lasts = [np.maximum.accumulate(np.where(has, index, -1)) for has in self._has]
-        self.lasts = np.stack(lasts) if lasts else self.lasts
+        self.lasts = np.stack(lasts, axis=1) if lasts else self.lasts
         self.fixes.sort(key=lambda fix: fix[0])
 
 
@@ -349,22 +351,26 @@ class FrameBuilder:
             raise ValueError("the previous run of readings is not all applied")
         run = _Run(times)
         n = len(times)
-        held: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        held: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray, list[list[Any]]]] = {}
         seen: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         valid_at = np.ones(n, dtype=bool)
         geo = np.zeros(n, dtype=bool)
         lat, lon, north, east = (np.full(n, np.nan) for _ in range(4))
         first_geodetic = n
 
-        def hold(name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        when = run.at
+
+        def hold(name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[list[Any]]]:
             if name not in held:
                 value, source = np.zeros(n), np.zeros(n, dtype=np.int8)
+                lists: list[list[Any]] = []
+                """value and source as lists, once filled (a list's item is cheaper)"""
 
                 def apply(i: int) -> None:
-                    at = float(times[i])
-                    self._held[name] = Held(float(value[i]), at, _SOURCES[source[i]])
+                    values, sources = lists
+                    self._held[name] = Held(values[i], when[i], _SOURCES[sources[i]])
 
-                held[name] = (run.channel(apply), value, source)
+                held[name] = (run.channel(apply), value, source, lists)
             return held[name]
 
         def sensor(name: str) -> tuple[np.ndarray, np.ndarray]:
@@ -372,10 +378,10 @@ class FrameBuilder:
                 s = self._sensors[name]
 
                 def any_reading(i: int) -> None:
-                    s.valid, s.last = bool(valid_at[i]), float(times[i])
+                    s.valid, s.last = bool(valid_at[i]), when[i]
 
                 def valid_reading(i: int) -> None:
-                    s.last_valid = float(times[i])
+                    s.last_valid = when[i]
 
                 seen[name] = run.channel(any_reading), run.channel(valid_reading)
             return seen[name]
@@ -391,10 +397,10 @@ class FrameBuilder:
             return converted[i]
 
         def fused_at(i: int) -> None:
-            self._fused_position_at = float(times[i])
+            self._fused_position_at = when[i]
 
         def fused_value(k: int, name: str) -> Callable[[int], None]:
-            return lambda i: self._hold(name, horizontal(i)[k], float(times[i]), FUSED)
+            return lambda i: self._hold(name, horizontal(i)[k], when[i], FUSED)
 
         fused_position = run.channel(fused_at)
         fused_north = run.channel(fused_value(0, "north"))
@@ -430,7 +436,7 @@ class FrameBuilder:
                         raise ValueError("body velocities are dead-reckoned one by one: add()")
                     values = c.values[key][rows]
                     finite = np.isfinite(values)
-                    has, value, sources = hold(name)
+                    has, value, sources, _ = hold(name)
                     has[where[finite]] = True
                     value[where[finite]] = values[finite]
                     sources[where[finite]] = _SOURCES.index(source)
@@ -465,6 +471,8 @@ class FrameBuilder:
         if self.origin is None and first_geodetic < n:
             # one by one, the first position received would have made it
             self._ned(float(lat[first_geodetic]), float(lon[first_geodetic]))
+        for _, values, codes, lists in held.values():
+            lists[:] = [values.tolist(), codes.tolist()]
         run.close()
         self._run = run
 
@@ -482,13 +490,14 @@ class FrameBuilder:
         if run is None or position <= run.cursor:
             return
         position = min(position, run.n)
-        last = run.lasts[:, position - 1]
-        for c in np.flatnonzero(last >= run.cursor).tolist():
-            run.apply[c](int(last[c]))
+        cursor = run.cursor
+        for c, last in enumerate(run.lasts[position - 1].tolist()):
+            if last >= cursor:
+                run.apply[c](last)
         while run.next_fix < len(run.fixes) and run.fixes[run.next_fix][0] < position:
-            at, fix = run.fixes[run.next_fix]
-            if self.filter.fix(*fix(), float(run.times[at])):
-                self._filter_position_at = float(run.times[at])
+            i, fix = run.fixes[run.next_fix]
+            if self.filter.fix(*fix(), run.at[i]):
+                self._filter_position_at = run.at[i]
             run.next_fix += 1
         run.cursor = position
 
