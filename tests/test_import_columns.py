@@ -235,3 +235,21 @@ def test_offsets_past_two_gibibytes(tmp_path: Path) -> None:
     skipped = f"{hole} bytes that are no .tlog record, skipped"
     assert report.problems == [(f"byte {len(head)}", skipped)]
     assert report.bytes_skipped == hole
+
+
+def test_stream_offsets_past_two_gibibytes() -> None:
+    """The decoder's stream offset (its frames without the .tlog's times, or a link's
+    bytes) past 2**31: a frame's reading and a damaged frame's problem are placed there."""
+    from uuvtwin.live.formats.mavlink import Decoder
+
+    frames = [record[8:] for record in dive(7, 1.0)]
+    bad = bytearray(frames[1])
+    bad[-1] ^= 0xFF  # its CRC
+    decoder = Decoder()
+    start = 2**31 + 3  # as after 2 GiB of a stream
+    decoder._start = decoder._quiet = start
+    (columns,) = [c for c in decoder.decode(frames[0] + bytes(bad)) if c.kind == "ATTITUDE"]
+    assert columns.offset.tolist() == [start]
+    assert decoder.counters.checksum_errors == 1
+    ((offset, what),) = decoder.counters.problems
+    assert offset == start + len(frames[0]) and "CRC" in what
