@@ -202,8 +202,9 @@ def logged(server: Server, message: str) -> dict[str, object] | None:
 
 def memory(folder: Path, size: float) -> None:
     tlog = folder / "big.tlog"
-    # past 2**31 bytes when the log is that long: its place in the report must be right
-    write_tlog(tlog, size, garbage_at=2**31 + 1 if size > 2**31 else None)
+    # a damaged stretch near the end: its place in the report must be right (the server
+    # takes up to 2 GiB: offsets past 2**31 are the CLI's and test_import_columns')
+    write_tlog(tlog, size, garbage_at=int(size * 0.95))
     mb = tlog.stat().st_size / MB
     data = folder / "server"
     data.mkdir()
