@@ -19,7 +19,8 @@ baseline that parses the same messages one by one with the usual library:
   its CRC (``binascii.crc_hqx``) and one ``struct`` unpack of the payload.
 
 Best of 5 runs each, in wall time and in this process' CPU time (one core's work, what the
-target means on a machine shared with other jobs; the ratio is of CPU times). Target:
+target means on a machine shared with other jobs; the ratio is of CPU times); ``us/call``:
+the CPU time of a ``feed`` of one message, as a serial port or a datagram delivers them. Target:
 >= 20,000 messages per CPU second per format. A format is one more :class:`Row`.
 """
 
@@ -199,6 +200,14 @@ def decode_stream(format: str, stream: bytes) -> int:
     return dec.counters.messages
 
 
+def decode_each(format: str, messages: list[bytes]) -> int:
+    """A message a call, as a serial port or a datagram delivers them."""
+    dec = decoder(format)
+    for message in messages:
+        dec.feed(message)
+    return dec.counters.messages
+
+
 def parse_all(parse: Callable[[bytes], object], messages: list[bytes]) -> None:
     for message in messages:
         parse(message)
@@ -210,7 +219,7 @@ def main() -> None:
     print("msg/s: per wall second; msg/CPU-s: per second of this process' CPU time (one core)")
     header = (
         f"{'format':<8} {'msg/s':>8} {'msg/CPU-s':>10} {'baseline':<15} {'msg/s':>8} "
-        f"{'msg/CPU-s':>10} {'ratio':>6}  target {TARGET:,.0f} msg/CPU-s"
+        f"{'msg/CPU-s':>10} {'ratio':>6} {'us/call':>8}  target {TARGET:,.0f} msg/CPU-s"
     )
     print(header)
     print("-" * len(header))
@@ -227,10 +236,11 @@ def main() -> None:
         ours_wall, base_wall = n / best(ours, REPEATS), n / best(base, REPEATS)
         cpu = time.process_time
         ours_cpu, base_cpu = n / best(ours, REPEATS, cpu), n / best(base, REPEATS, cpu)
+        each = best(partial(decode_each, row.format, messages), REPEATS, cpu) / n * 1e6
         met = "met" if ours_cpu >= TARGET else "NOT met"
         print(
             f"{row.format:<8} {ours_wall:>8,.0f} {ours_cpu:>10,.0f} {row.baseline:<15} "
-            f"{base_wall:>8,.0f} {base_cpu:>10,.0f} {ours_cpu / base_cpu:>6.2f}  {met}"
+            f"{base_wall:>8,.0f} {base_cpu:>10,.0f} {ours_cpu / base_cpu:>6.2f} {each:>8.1f}  {met}"
         )
 
 

@@ -28,6 +28,7 @@ from pynmeagps.nmeatypes_get import NMEA_PAYLOADS_GET
 from pynmeagps.nmeatypes_get_prop import NMEA_PAYLOADS_GET_PROP
 
 from uuvtwin.core._jit import jit
+from uuvtwin.live.reading import MAX_PROBLEMS
 
 MAX_SENTENCE = 512
 """Bytes from ``$`` to the line end at most. NMEA's 82 is exceeded by Nortek's PNORBT9."""
@@ -231,6 +232,8 @@ class Rows(NamedTuple):
     flags: np.ndarray
     scratch: np.ndarray
     """a problem's (a, b)"""
+    problem: np.ndarray
+    """room for MAX_PROBLEMS problems"""
 
 
 class Scan(NamedTuple):
@@ -754,8 +757,16 @@ def convert_row(out: Rows, row: int) -> None:
 
 @jit
 def _scan(
-    buf: np.ndarray, out: Rows, problem: np.ndarray
+    buf: np.ndarray,
+    ints: np.ndarray,
+    floats: np.ndarray,
+    flags: np.ndarray,
+    scratch: np.ndarray,
+    problem: np.ndarray,
+    room: int,
 ) -> tuple[int, int, int, int, int, int, int, int]:
+    # the arrays one by one: a NamedTuple argument costs the call ~2 us to type
+    out = Rows(ints, floats, flags, scratch, problem)
     n = len(buf)
     pos = skipped = rows = n_problems = checksum = framing = unreadable = pending = 0
     while pos < n:
@@ -803,7 +814,7 @@ def _scan(
         else:
             framing += 1
         skipped += length
-        if n_problems < len(problem):
+        if n_problems < room:
             problem[n_problems, 0] = what
             problem[n_problems, 1] = s
             problem[n_problems, 2] = a
@@ -814,7 +825,15 @@ def _scan(
 
 
 @jit
-def _convert(out: Rows, rows: np.ndarray) -> None:
+def _convert(
+    ints: np.ndarray,
+    floats: np.ndarray,
+    flags: np.ndarray,
+    scratch: np.ndarray,
+    problem: np.ndarray,
+    rows: np.ndarray,
+) -> None:
+    out = Rows(ints, floats, flags, scratch, problem)
     for row in rows:
         convert_row(out, row)
 
@@ -827,23 +846,27 @@ def rows_for(size: int) -> Rows:
         np.empty((most, F_TOD + 1)),
         np.empty((most, OUTCOME + 1), dtype=np.int8),
         np.zeros(2, dtype=np.int64),
+        np.empty((MAX_PROBLEMS, 4), dtype=np.int64),
     )
 
 
 def scan(buf: np.ndarray, room: int, out: Rows | None = None) -> Scan:
-    """The sentences of ``buf`` (uint8), recording the first ``room`` problems; into ``out``
-    if it has room enough (a link's decoder keeps one for its short calls)."""
+    """The sentences of ``buf`` (uint8), recording the first ``room`` problems (at most
+    MAX_PROBLEMS); into ``out`` if it has room enough (a link's decoder keeps one for its
+    short calls)."""
     if out is None or len(out.ints) < len(buf) // 6 + 1:
         out = rows_for(len(buf))
-    problem = np.empty((room, 4), dtype=np.int64)
+    problem = out.problem
     rows, n_problems, checksum, framing, skipped, consumed, unreadable, pending = _scan(
-        buf, out, problem
+        buf, out.ints, out.floats, out.flags, out.scratch, problem, min(room, len(problem))
     )
-    found = Rows(out.ints[:rows], out.floats[:rows], out.flags[:rows], out.scratch)
+    found = Rows(out.ints[:rows], out.floats[:rows], out.flags[:rows], out.scratch, problem)
     if pending:
         _read_slow(buf, found, np.flatnonzero(found.flags[:, OUTCOME] == PENDING))
         unreadable = int(np.count_nonzero(found.flags[:, OUTCOME] == UNREADABLE))
-    return Scan(found, unreadable, problem[:n_problems], checksum, framing, skipped, consumed)
+    return Scan(
+        found, unreadable, problem[:n_problems].copy(), checksum, framing, skipped, consumed
+    )
 
 
 def _read_slow(buf: np.ndarray, found: Rows, rows: np.ndarray) -> None:
@@ -871,7 +894,7 @@ def _read_slow(buf: np.ndarray, found: Rows, rows: np.ndarray) -> None:
                 found.floats[row, k], found.flags[row, k] = value, OK
             else:
                 found.flags[row, k] = BAD
-    _convert(found, rows)
+    _convert(*found, rows)
 
 
 def describe(kind: int, a: int, b: int, buf: np.ndarray, at: int) -> str:
