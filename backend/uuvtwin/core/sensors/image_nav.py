@@ -133,11 +133,12 @@ def _scan(smooth: np.ndarray, floor: float) -> tuple[np.ndarray, np.ndarray, np.
     cols = np.zeros(w, dtype=np.bool_)
     bins = np.empty(w, dtype=np.uint8)
     lo = last = np.uint8(0)  # the window's first and last bin
+    zero, top = smooth.dtype.type(0), smooth.dtype.type(255)  # float32 stays float32
     pending = 0
     for r in range(h):
         line = smooth[r]
         for c in range(w):
-            bins[c] = np.uint8(min(max(np.rint(line[c]), 0.0), 255.0))
+            bins[c] = np.uint8(min(max(np.rint(line[c]), zero), top))
         if r == 0:
             for c in range(w):
                 counts[bins[c]] += 1
