@@ -421,6 +421,49 @@ def test_one_pass_scan_is_opencv_s_rounding_and_numpy_s_comparison() -> None:
     assert np.array_equal(rows, (raw > 200.5).any(axis=1))
 
 
+def test_background_lookup_by_comparisons_over_one_group_two_and_the_table() -> None:
+    """Spreads whose DN steps take no cell bound, one group of eight, two, or more than two
+    (then the per-pixel table): each pixel's DN is the 256-cell table's (numpy's
+    searchsorted of the steps at the cell's first draw), the listed pixels are exactly those
+    whose cell holds a step inside it, in order, over a pixel count not a multiple of 8."""
+    rng = np.random.default_rng(12)
+    high = rng.integers(0, 256, 100_003, dtype=np.uint8)
+    cells = np.arange(256) << 8
+    for mean, sigma, groups in (
+        (40.0, 0.05, 0),
+        (39.9, 0.64, 1),
+        (200.0, 1.77, 2),
+        (128.0, 9.0, 8),
+    ):
+        steps = camera_module._background_steps(mean, sigma)
+        first = np.searchsorted(steps, cells, side="right")
+        last = np.searchsorted(steps, cells | 0xFF, side="right")
+        assert -(-(first[255] - first[0]) // 8) == groups, (mean, sigma)
+        image = np.empty(high.size, dtype=np.uint8)
+        at = np.empty(high.size, dtype=np.int64)
+        m = camera_module._lookup_cells(high, steps, image, at)
+        assert np.array_equal(image, first[high]), (mean, sigma)
+        assert np.array_equal(at[:m], np.flatnonzero(first[high] != last[high])), (mean, sigma)
+
+
+def test_scan_counts_the_background_s_window_and_the_rest() -> None:
+    """The scan's histogram on frames whose background sits in the window of bins around the
+    first row's most common one, over more rows than its 8-bit counters hold (600), with a
+    bright patch and dark pixels outside the window, the window against bin 0 and bin 255:
+    np.bincount of cv2.convertScaleAbs's, row and column maxima numpy's."""
+    rng = np.random.default_rng(13)
+    for level in (0.3, 40.2, 254.6):
+        smooth = np.clip(rng.normal(level, 0.4, (600, 48)), 0.0, 300.0).astype(np.float32)
+        smooth[100:140, 5:20] = 180.0  # a light
+        smooth[400, 30] = 0.0 if level > 100.0 else 250.0  # a lone pixel outside the window
+        floor = np.float32(level + 3.0)
+        counts, rows, cols = image_nav_module._scan(smooth, floor)
+        eight_bit = cv2.convertScaleAbs(smooth)
+        assert np.array_equal(counts, np.bincount(eight_bit.ravel(), minlength=256)), level
+        above = smooth > floor
+        assert np.array_equal(rows, above.any(axis=1)) and np.array_equal(cols, above.any(axis=0))
+
+
 def test_a_seed_reproduces_the_frame() -> None:
     a = _on_axis_frame(30.0, 9)
     b = _on_axis_frame(30.0, 9)
