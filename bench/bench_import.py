@@ -12,7 +12,9 @@ Run from backend/:  ``uv run --frozen python ../bench/bench_import.py [--mb 16]
   ``Reading`` for every message) and the whole import (frames at 10 Hz into a recording),
   against pymavlink's ``mavlogfile.recv_msg`` loop over the same file, interleaved.
 - nmea: GGA, RMC, HDT, PASHR and PNORBT7 lines (bench_decoders' messages) repeated; the
-  reader, against ``pynmea2.parse`` of each line.
+  reader as columns (``stream.batches``: every sentence checked, every reading's values and
+  time computed, a numpy column a field) and as objects (``uuvtwin.imports.readers``),
+  against ``pynmea2.parse`` of each line, interleaved (``--nmea-only``: this part alone).
 - memory: ``uuvtwin serve`` on 127.0.0.1, the .tlog of ``--memory-mb`` streamed to
   ``POST /api/recordings``, the job polled to its end; the server's resident set before the
   upload, sampled each second while it imports, and its peak (VmHWM); the import's child
@@ -45,7 +47,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 from bench_decoders import mavlink_messages, nmea_messages  # noqa: E402
 from live_server import Server  # noqa: E402
-from uuvtwin.imports import readers, tlog  # noqa: E402
+from uuvtwin.imports import readers, stream, tlog  # noqa: E402
 from uuvtwin.imports.build import import_file  # noqa: E402
 from uuvtwin.imports.report import Report  # noqa: E402
 
@@ -156,15 +158,43 @@ def throughput(folder: Path, size: float) -> None:
     met = {k: "met" if v >= TARGET_MB_S else "NOT met" for k, v in
            (("columns", columns), ("objects", objects), ("whole", whole))}  # fmt: skip
     print(f"  target {TARGET_MB_S:.0f} MB/s: " + ", ".join(f"{k} {v}" for k, v in met.items()))
+    nmea_throughput(folder, size, theirs)
+
+
+def read_nmea_columns(path: Path) -> int:
+    report = Report("nmea")
+    return sum(len(c.order) for batch in stream.batches(path, report) for _, c in batch)
+
+
+def nmea_throughput(folder: Path, size: float, pymavlink: float | None) -> None:
+    """The NMEA reader as columns and as objects against pynmea2's parse loop, interleaved;
+    ``pymavlink``: the tlog's pymavlink loop (MB/s), the issue's baseline (measured here on a
+    tlog of the same size if the tlog part did not run)."""
+    if pymavlink is None:
+        log = folder / "baseline.tlog"
+        write_tlog(log, size)
+        pymavlink = log.stat().st_size / MB / cpu(lambda: pymavlink_loop(log), 1)
     nmea = folder / "bench.nmea"
     n = write_nmea(nmea, size)
     mb = nmea.stat().st_size / MB
-    ours = mb / cpu(lambda: read_all(nmea, "nmea"))
-    theirs = mb / cpu(lambda: pynmea2_loop(nmea), 1)
+    read_nmea_columns(nmea)  # the kernels loaded (or compiled) once, outside the clock
+    columns = objects = theirs = 0.0
+    for _ in range(3):
+        columns = max(columns, mb / cpu(lambda: read_nmea_columns(nmea), 1))
+        objects = max(objects, mb / cpu(lambda: read_all(nmea, "nmea"), 1))
+        theirs = max(theirs, mb / cpu(lambda: pynmea2_loop(nmea), 1))
     print(f"nmea: {mb:.1f} MB, {n} sentences")
-    print(f"  reader          {ours:7.2f} MB/s CPU")
-    print(f"  pynmea2 loop    {theirs:7.2f} MB/s CPU   ratio reader/pynmea2 {ours / theirs:.2f}")
-    print(f"  target {TARGET_MB_S:.0f} MB/s: {'met' if ours >= TARGET_MB_S else 'NOT met'}")
+    print(f"  reader, columns {columns:7.2f} MB/s CPU ({columns * n / mb:,.0f} sentences/s)")
+    print(f"  reader, objects {objects:7.2f} MB/s CPU (a Reading object for every reading)")
+    print(
+        f"  pynmea2 loop    {theirs:7.2f} MB/s CPU   ratio columns/pynmea2 "
+        f"{columns / theirs:.1f}, objects/pynmea2 {objects / theirs:.1f}"
+    )
+    print(f"  pymavlink loop  {pymavlink:7.2f} MB/s CPU over a tlog   ratio columns/pymavlink "
+          f"{columns / pymavlink:.1f}, objects/pymavlink {objects / pymavlink:.1f}")  # fmt: skip
+    met = {k: "met" if v >= TARGET_MB_S else "NOT met" for k, v in
+           (("columns", columns), ("objects", objects))}  # fmt: skip
+    print(f"  target {TARGET_MB_S:.0f} MB/s: " + ", ".join(f"{k} {v}" for k, v in met.items()))
 
 
 def status_kb(pid: int, key: str) -> int:
@@ -265,11 +295,14 @@ def main() -> None:
         "--mb", type=float, default=16.0, help="size of the throughput logs, MB (0: none)"
     )
     ap.add_argument("--memory-mb", type=float, default=0.0, help="size of the upload, MB")
+    ap.add_argument("--nmea-only", action="store_true", help="the NMEA throughput alone")
     args = ap.parse_args()
     print(machine())
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
-        if args.mb:
+        if args.mb and args.nmea_only:
+            nmea_throughput(folder, args.mb * MB, None)
+        elif args.mb:
             throughput(folder, args.mb * MB)
         if args.memory_mb:
             memory(folder, args.memory_mb * MB)
