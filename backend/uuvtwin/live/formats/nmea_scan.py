@@ -5,7 +5,7 @@ A sentence runs from ``$`` or ``!`` to the line end (a log's leading timestamp o
 skipped; one not yet ended is left for the next call); its XOR checksum is checked where it
 has one. The sentences the decoder knows have their fields read where pynmeagps' payload
 definitions put them (:data:`LAYOUTS` names them by its attribute names; the positions come
-from its tables) and made into readings' values (:func:`_convert`, the rules of
+from its tables) and made into readings' values (:func:`convert_row`, the rules of
 :mod:`.nmea`'s docstring).
 
 A number is what NMEA writes: an optional sign, digits with an optional point, an optional
@@ -38,7 +38,6 @@ NORTEK_INVALID_VELOCITY = -32.768
 DEG = math.pi / 180.0
 """rad a degree, as ``math.radians`` multiplies"""
 TAU = 2 * math.pi
-UNIX_DAY = 86_400.0
 
 # problems found by the scan
 CUT, LONG, HEX, CHECKSUM, ASCII, HEADER = range(6)
@@ -165,7 +164,7 @@ LAYOUTS: dict[str, tuple[tuple[str, ...], tuple[tuple[str, int], ...]]] = {
 """Per layout: the sentence's fields (pynmeagps' definition, or ours in its form for those
 it lacks) and the ones read, with what they are read as. The slot order is fixed by
 :func:`_convert`."""
-(L_GGA, L_RMC, L_VTG, L_ZDA, L_HDT, L_THS, L_PASHR, L_ATT, L_HPR, L_HTRO, L_RDID, L_NORTEK) = range(
+L_GGA, L_RMC, L_VTG, L_ZDA, L_HDT, L_THS, L_PASHR, L_ATT, L_HPR, L_HTRO, L_RDID, L_NORTEK = range(
     12
 )
 assert list(LAYOUTS)[L_NORTEK] == "PNORBT" and list(LAYOUTS)[L_ATT] == "PASHR,ATT"
