@@ -177,12 +177,12 @@ class Decoder:
         counters.checksum_errors += found.checksum_errors
         counters.framing_errors += found.framing_errors
         counters.skipped += found.skipped
-        problems = [
-            (at, scan.describe(kind, a, b, buf, at)) for kind, at, a, b in found.problem.tolist()
-        ]
-        outcome = rows.flags[:, scan.OUTCOME]
+        problems = []
+        if len(found.problem):
+            for kind, at, a, b in found.problem.tolist():
+                problems.append((at, scan.describe(kind, a, b, buf, at)))
         if found.unreadable:
-            unreadable = np.flatnonzero(outcome == scan.UNREADABLE)
+            unreadable = np.flatnonzero(rows.flags[:, scan.OUTCOME] == scan.UNREADABLE)
             ints = rows.ints[unreadable]
             counters.framing_errors += len(unreadable)
             counters.skipped += int((ints[:, scan.END] - ints[:, scan.AT] + 1).sum())
@@ -191,7 +191,8 @@ class Decoder:
             problems.sort()
         for at, what in problems[:room]:
             counters.problem(self._start + at, what)
-        self._count(rows, buf)
+        if len(rows.ints):
+            self._count(rows, buf)
         start = self._start
         self._pending = held[found.consumed :]
         self._start += found.consumed
@@ -200,13 +201,13 @@ class Decoder:
     def _count(self, rows: scan.Rows, buf: np.ndarray) -> None:
         """The sentences read (all but the unreadable ones), by kind."""
         counts: dict[int, int] = {}
-        read = rows.flags[:, scan.OUTCOME] != scan.UNREADABLE
-        if len(read) <= FEW:
-            for key, ok in zip(rows.ints[:, scan.KEY].tolist(), read.tolist(), strict=True):
-                if ok:
+        outcome = rows.flags[:, scan.OUTCOME]
+        if len(outcome) <= FEW:
+            for key, made in zip(rows.ints[:, scan.KEY].tolist(), outcome.tolist(), strict=True):
+                if made != scan.UNREADABLE:
                     counts[key] = counts.get(key, 0) + 1
         else:
-            keys = rows.ints[read, scan.KEY]
+            keys = rows.ints[outcome != scan.UNREADABLE, scan.KEY]
             unique, first, many = np.unique(keys, return_index=True, return_counts=True)
             for i in np.argsort(first).tolist():
                 counts[int(unique[i])] = int(many[i])
@@ -216,7 +217,8 @@ class Decoder:
                 name = _kind_of(key)
                 kinds[name] = kinds.get(name, 0) + n
         if 0 in counts:  # kinds of more than 8 characters
-            for row in np.flatnonzero(read & (rows.ints[:, scan.KEY] == 0)).tolist():
+            long = (outcome != scan.UNREADABLE) & (rows.ints[:, scan.KEY] == 0)
+            for row in np.flatnonzero(long).tolist():
                 at, kend = int(rows.ints[row, scan.AT]), int(rows.ints[row, scan.KEND])
                 name = bytes(buf[at + 1 if buf[at + 1] == ord("P") else at + 3 : kend]).decode()
                 kinds[name] = kinds.get(name, 0) + 1

@@ -863,9 +863,8 @@ def scan(buf: np.ndarray, room: int, out: Rows | None = None) -> Scan:
     if pending:
         _read_slow(buf, found, np.flatnonzero(found.flags[:, OUTCOME] == PENDING))
         unreadable = int(np.count_nonzero(found.flags[:, OUTCOME] == UNREADABLE))
-    return Scan(
-        found, unreadable, problem[:n_problems].copy(), checksum, framing, skipped, consumed
-    )
+    problems = problem[:n_problems].copy() if n_problems else problem[:0]
+    return Scan(found, unreadable, problems, checksum, framing, skipped, consumed)
 
 
 def _read_slow(buf: np.ndarray, found: Rows, rows: np.ndarray) -> None:
