@@ -246,7 +246,7 @@ class SimulatedSource:
                 # an external controller's command acts from a tick to the next
                 if f.k % pilot.every == 0:
                     pilot.steer(f.g, f.k)
-                stop = min(end, (f.k // pilot.every + 1) * pilot.every)
+                stop = min(stop, (f.k // pilot.every + 1) * pilot.every)
             if self._area is not None:
                 stop = min(stop, (f.k // self._area_every + 1) * self._area_every)
             going = advance(f, stop)
@@ -286,6 +286,7 @@ class SimulatedSource:
             for a in (f.out_x, f.out_u, f.out_ref, f.out_est, f.out_mode, f.currents)
         )
         f.k0 = f.k
+        f.calls.clear()  # the pinned kernels hold their last arguments: the window's arrays
 
     def _mode_events(self) -> list[dict[str, Any]]:
         nav = self.flight.navigation

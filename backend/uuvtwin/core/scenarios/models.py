@@ -34,8 +34,9 @@ MAX_DURATION = 3600.0
 """s, the longest run: a docking from 5 km at 1.5 m/s, with room to spare."""
 MAX_FAULTS = 16
 MAX_STEPS = 360_000
-"""duration / dt at most: the trace holds ~0.4 kB a step (~150 MB at the bound), all
-allocated before the first step."""
+"""duration / dt at most. A session's flight holds a window of its rows whatever its
+duration; :func:`uuvtwin.core.scenarios.run.simulate` (the CLI, a campaign's runs) still
+puts the whole trace together for its caller: ~0.4 kB a step, ~150 MB at the bound."""
 
 
 class Strict(BaseModel):
