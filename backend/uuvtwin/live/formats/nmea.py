@@ -83,8 +83,6 @@ _MADE = [
 FEW = 64
 """sentences of a call counted by kind in Python, not numpy (whose calls cost more than a
 link's line or two takes to count)"""
-SHORT = 4096
-"""bytes: a call at most this long (with what it held) reuses the decoder's rows"""
 
 
 class Decoder:
@@ -99,8 +97,8 @@ class Decoder:
         self._pending = b""
         self._start = 0
         """Stream offset of ``_pending[0]``."""
-        self._rows = scan.rows_for(SHORT)
-        """room for a short call's sentences"""
+        self._rows = scan.rows_for(np.empty(0, dtype=np.uint8))
+        """room for a call's sentences, grown to the longest call's"""
 
     @property
     def pending(self) -> int:
@@ -172,6 +170,7 @@ class Decoder:
         held = self._pending + bytes(data)
         buf = np.frombuffer(held, dtype=np.uint8)
         room = max(0, MAX_PROBLEMS - len(counters.problems))
+        self._rows = scan.rows_for(buf, self._rows)
         found = scan.scan(buf, room, self._rows)
         rows = found.rows
         counters.checksum_errors += found.checksum_errors

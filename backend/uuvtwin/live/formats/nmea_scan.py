@@ -837,9 +837,18 @@ def _convert(
         convert_row(out, row)
 
 
-def rows_for(size: int) -> Rows:
-    """Room for the sentences of ``size`` bytes."""
-    most = size // 6 + 1  # the shortest sentence: $, a 4-letter header, \n
+SHORT = 4096
+"""bytes: a buffer at most this long has room enough in rows for its length's worth of the
+shortest sentence ($, a 4-letter header, \n); a longer one's line ends are counted"""
+
+
+def rows_for(buf: np.ndarray, out: Rows | None = None) -> Rows:
+    """Room for the sentences of ``buf`` (one at most a line end): ``out`` if it has enough.
+    A decoder keeps its rows, so a log's chunks do not each map and fault in fresh pages."""
+    most = len(buf) // 6 + 1 if len(buf) <= SHORT else int(np.count_nonzero(buf == 10)) + 1
+    if out is not None and len(out.ints) >= most:
+        return out
+    most = max(most, SHORT // 6 + 1)
     return Rows(
         np.empty((most, BITS + 1), dtype=np.int64),
         np.empty((most, F_TOD + 1)),
@@ -851,10 +860,8 @@ def rows_for(size: int) -> Rows:
 
 def scan(buf: np.ndarray, room: int, out: Rows | None = None) -> Scan:
     """The sentences of ``buf`` (uint8), recording the first ``room`` problems (at most
-    MAX_PROBLEMS); into ``out`` if it has room enough (a link's decoder keeps one for its
-    short calls)."""
-    if out is None or len(out.ints) < len(buf) // 6 + 1:
-        out = rows_for(len(buf))
+    MAX_PROBLEMS); into ``out`` if it has room enough (:func:`rows_for`)."""
+    out = rows_for(buf, out)
     problem = out.problem
     rows, n_problems, checksum, framing, skipped, consumed, unreadable, pending = _scan(
         buf, out.ints, out.floats, out.flags, out.scratch, problem, min(room, len(problem))
