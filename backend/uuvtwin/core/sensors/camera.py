@@ -601,6 +601,20 @@ def _dn_at(steps: np.ndarray, draw: int, k: int) -> int:
     return k
 
 
+@jit_inline
+def _cells(steps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(256,) uint8 each: the DN of each cell's first draw, and how many steps lie inside the
+    cell (after its first draw): the mixed cells are those with one or more."""
+    first = np.empty(256, dtype=np.uint8)
+    inside = np.empty(256, dtype=np.uint8)
+    k = 0
+    for cell in range(256):
+        k = _dn_at(steps, cell << 8, k)
+        first[cell] = k
+        inside[cell] = _dn_at(steps, (cell << 8) | 0xFF, k) - k
+    return first, inside
+
+
 _GROUP = 8
 """Cell bounds compared per pass of :func:`_lookup_cells`: eight, unrolled, so that the
 compiler compares 32 or 64 high bytes at once."""
@@ -670,13 +684,8 @@ def _lookup_cells(high: np.ndarray, steps: np.ndarray, image: np.ndarray, at: np
     comparisons too, both over 32 or 64 pixels at once. The few mixed pixels are then listed
     eight at a time (a 64-bit word of marks), and only the words that hold one pixel by
     pixel."""
-    first = np.empty(256, dtype=np.uint8)
-    mixed = np.empty(256, dtype=np.uint8)
-    k = 0
-    for cell in range(256):
-        k = _dn_at(steps, cell << 8, k)
-        first[cell] = k
-        mixed[cell] = _dn_at(steps, (cell << 8) | 0xFF, k) != k
+    first, inside = _cells(steps)
+    mixed = np.minimum(inside, 1)
     m = 0
     if int(first[255]) - int(first[0]) > _MAX_BOUNDS:
         for i in range(high.size):  # no branch: a mixed cell is a random few % of the pixels
@@ -709,10 +718,20 @@ def _lookup_cells(high: np.ndarray, steps: np.ndarray, image: np.ndarray, at: np
 def _resolve_cells(
     image: np.ndarray, high: np.ndarray, at: np.ndarray, low: np.ndarray, steps: np.ndarray
 ) -> None:
-    """The pixels listed in ``at`` take the DN of their whole draw, high and low byte."""
+    """The pixels listed in ``at`` take the DN of their whole draw, high and low byte: from
+    their cell's first DN, one step up for each step at or below the draw, tried as many
+    times as a cell holds steps (once, mostly) with no branch on the outcome, which is a
+    coin toss per pixel."""
+    tries = int(_cells(steps)[1].max())
+    bounded = np.full(steps.size + 1, 1 << _LUT_BITS, dtype=np.int64)  # above every draw
+    bounded[: steps.size] = steps
     for j in range(at.size):
         i = at[j]
-        image[i] = _dn_at(steps, (int(high[i]) << 8) | int(low[j]), image[i])
+        draw = (int(high[i]) << 8) | int(low[j])
+        dn = int(image[i])
+        for _ in range(tries):
+            dn += bounded[dn] <= draw
+        image[i] = dn
 
 
 def _random_bytes(rng: np.random.Generator, n: int) -> np.ndarray:
