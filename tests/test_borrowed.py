@@ -1,6 +1,7 @@
 """borrowed: the same arrays, nested tuples included, with no reference count to move.
 
-The property that makes the hot loops faster is the null meminfo (numba's count on it is a
+The same for :func:`stack_array`'s scratch. The property that makes the hot loops faster is
+the null meminfo (numba's count on it is a
 test, no atomic), read here by a small intrinsic; the rest is what must not change: the data
 is the caller's, writes go through, and the Python objects' counts are as they were.
 """
@@ -14,7 +15,7 @@ import pytest
 from numba import types
 from numba.extending import intrinsic
 
-from uuvtwin.core.borrowed import borrowed
+from uuvtwin.core.borrowed import borrowed, stack_array
 
 pytestmark = pytest.mark.skipif(numba.config.DISABLE_JIT, reason="compiled code only")
 
@@ -89,3 +90,28 @@ def test_the_data_is_the_callers_and_no_count_moves() -> None:
     for _ in range(1000):
         _use(value, 3)
     assert [sys.getrefcount(a) for a in arrays] == before
+
+
+_SIZE = 6
+
+
+@numba.njit
+def _scratch(n: int) -> tuple[int, int, float, float]:
+    a = stack_array(_SIZE, np.float64)  # a module's constant
+    idx = stack_array(3, np.int64)
+    total = 0.0
+    for k in range(n):  # one array a call: each pass sees what the last one wrote
+        a[k % _SIZE] = k
+        idx[k % 3] = k
+    m = a[1:5].reshape((2, 2))
+    for i in range(_SIZE):
+        total += a[i]
+    return _meminfo_address(a), _meminfo_address(m), total + idx[0], m[1, 0]
+
+
+def test_stack_scratch_is_uncounted_and_holds_what_was_written() -> None:
+    address, view, total, corner = _scratch(6)
+    assert (address, view) == (0, 0)
+    assert (total, corner) == (15.0 + 3.0, 3.0)
+    with pytest.raises(numba.TypingError):  # its size must be known when compiling
+        numba.njit(lambda n: stack_array(n, np.float64)[0])(3)

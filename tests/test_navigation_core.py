@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from uuvtwin.core.navigation.kalman import propagate, update
+from uuvtwin.core.navigation.kalman import MAX_MEASUREMENTS, MAX_STATES, propagate, update
 from uuvtwin.core.navigation.modes import (
     FINAL,
     MEDIUM_LONG,
@@ -87,3 +87,12 @@ def test_modes_hand_over_in_order_with_hysteresis():
 def test_thresholds_must_be_ordered():
     with pytest.raises(ValueError, match="ordered"):
         ModeSettings(camera_distance=20.0)
+
+
+def test_sizes_beyond_the_stack_scratch_are_refused():
+    n = MAX_STATES + 1
+    with pytest.raises(ValueError, match="MAX_STATES"):
+        propagate(np.eye(n), np.eye(n), np.eye(n), np.empty((n, n)))
+    m = MAX_MEASUREMENTS + 1
+    with pytest.raises(ValueError, match="MAX_"):
+        update(np.eye(3), np.zeros(3), np.ones((m, 3)), np.zeros(m), np.eye(m), 10.0)

@@ -13,10 +13,12 @@ call.
 
 from typing import Any, TypeVar
 
+import numpy as np
 from llvmlite import ir
 from numba import config, types
 from numba.core import cgutils
 from numba.extending import intrinsic
+from numba.np.arrayobj import populate_array
 
 T = TypeVar("T")
 
@@ -53,3 +55,42 @@ def borrowed(value: T) -> T:
 
 if not getattr(config, "DISABLE_JIT"):  # noqa: B009 (numba's config has no stubs)
     borrowed = _borrowed  # type: ignore[assignment]  # the same call, compiled
+
+
+@intrinsic
+def _stack_array(typingctx: Any, size: types.Type, dtype: types.Type) -> Any:
+    if not isinstance(size, types.IntegerLiteral) or not isinstance(dtype, types.NumberClass):
+        return None
+    array_type = types.Array(dtype.instance_type, 1, "C")
+
+    def codegen(context: Any, builder: ir.IRBuilder, signature: Any, args: Any) -> ir.Value:
+        n = size.literal_value
+        element = context.get_data_type(array_type.dtype)
+        data = cgutils.alloca_once(builder, element, size=n)  # in the entry block
+        itemsize = context.get_abi_sizeof(element)
+        array = context.make_array(array_type)(context, builder)
+        intp = context.get_value_type(types.intp)
+        populate_array(
+            array,
+            data=data,
+            shape=[ir.Constant(intp, n)],
+            strides=[ir.Constant(intp, itemsize)],
+            itemsize=ir.Constant(intp, itemsize),
+            meminfo=None,
+        )
+        return array._getvalue()
+
+    return array_type(size, dtype), codegen
+
+
+def stack_array(size: int, dtype: type) -> np.ndarray:
+    """(size,) uninitialised scratch of dtype on the compiled kernel's own stack: no
+    allocation and no reference count. ``size`` must be a constant (a literal, or a module's
+    int), and the array, like :func:`borrowed`'s, must not outlive the kernel's call; it is
+    made once per call, so in a loop it keeps what the last pass wrote. In plain Python,
+    ``np.empty``."""
+    return np.empty(size, dtype)
+
+
+if not getattr(config, "DISABLE_JIT"):  # noqa: B009
+    stack_array = _stack_array  # type: ignore[assignment]  # the same call, compiled

@@ -50,6 +50,7 @@ from pydantic import (
 )
 
 from uuvtwin.core._jit import jit, jit_inline
+from uuvtwin.core.borrowed import stack_array
 
 TERMS: tuple[str, ...] = ("NB", "NM", "NS", "ZO", "PS", "PM", "PB")
 """The seven linguistic terms, negative big ... positive big, in universe order."""
@@ -62,6 +63,11 @@ MU_EPS = 1e-12
 CAND_SIZE = 2 + 4 * N_TERMS + 9 * (N_TERMS * (N_TERMS - 1) // 2)
 """Scratch size for :func:`clipped_centroid`: the two ends, 4 corners per term, and up to 9
 crossings per pair of terms."""
+
+_FBUF_SIZE = 5 * N_TERMS + CAND_SIZE + 4 * 3 * N_TERMS
+"""fuzzy_infer's float scratch: memberships, strengths, candidates, pieces."""
+_IBUF_SIZE = 3 * N_TERMS
+"""fuzzy_infer's index scratch."""
 
 Term = Literal["NB", "NM", "NS", "ZO", "PS", "PM", "PB"]
 _Seven = Field(min_length=7, max_length=7)
@@ -427,13 +433,16 @@ def fuzzy_infer(ft: FuzzyTables, e_q: float, ec_q: float) -> tuple[float, float,
     """
     e_q = min(max(e_q, UNIVERSE_MIN), UNIVERSE_MAX)
     ec_q = min(max(ec_q, UNIVERSE_MIN), UNIVERSE_MAX)
-    fbuf = np.zeros(5 * N_TERMS + CAND_SIZE + 4 * 3 * N_TERMS)
+    # scratch on the stack: no allocation, no reference counts (three calls every 5th step)
+    fbuf = stack_array(_FBUF_SIZE, np.float64)
+    for i in range(2 * N_TERMS, 5 * N_TERMS):
+        fbuf[i] = 0.0  # w; the rest is written before it is read
     mu_e = fbuf[0:N_TERMS]
     mu_ec = fbuf[N_TERMS : 2 * N_TERMS]
     w = fbuf[2 * N_TERMS : 5 * N_TERMS].reshape((3, N_TERMS))
     cand = fbuf[5 * N_TERMS : 5 * N_TERMS + CAND_SIZE]
     seg = fbuf[5 * N_TERMS + CAND_SIZE :].reshape((3 * N_TERMS, 4))
-    ibuf = np.empty(3 * N_TERMS, dtype=np.int64)
+    ibuf = stack_array(_IBUF_SIZE, np.int64)
     i_e = ibuf[0:N_TERMS]
     i_ec = ibuf[N_TERMS : 2 * N_TERMS]
     act = ibuf[2 * N_TERMS :]

@@ -18,7 +18,8 @@ from typing import NamedTuple
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from uuvtwin.core._jit import jit
+from uuvtwin.core._jit import jit, jit_inline
+from uuvtwin.core.borrowed import stack_array
 from uuvtwin.core.geodesy import Origin, radii
 from uuvtwin.core.navigation.kalman import propagate, update
 from uuvtwin.core.sensors.imu import ImuSettings
@@ -26,17 +27,18 @@ from uuvtwin.core.sensors.ins import (
     LAT,
     LON,
     H,
-    Q,
-    ins_dcm,
+    _dcm_rows,
+    _qmul,
+    _qrot,
     ins_ned,
     ins_step,
-    quat_from_rotation_vector,
-    quat_mul,
 )
-from uuvtwin.core.vec3 import mv, rows, vec
+from uuvtwin.core.vec3 import mv, vec
 
 N = 15
 P_, V_, PHI, BG, BA = 0, 3, 6, 9, 12
+_N3 = 3 * N
+"""A three-row Jacobian's size (the stack's scratch sizes are constants)."""
 CHI2_GATE_1, CHI2_GATE_3 = 10.8, 16.3  # 99.9 % of chi-square with 1 and 3 degrees of freedom
 
 
@@ -126,10 +128,15 @@ def predict(
 ) -> None:
     """Integrate one IMU sample (mean rate, mean specific force over dt) with the biases
     taken out, and grow the covariance."""
-    C = ins_dcm(ins)
-    f_b = force - bias[3:6]
-    ins_step(ins, omega - bias[0:3], f_b, dt)
-    f_n = mv(rows(C), vec(f_b))  # not BLAS: its dispatch costs more than 9 products
+    # nothing allocated in the step's kernels: tuples and scratch on the stack
+    C = _dcm_rows((ins[6], ins[7], ins[8], ins[9]))
+    w_b = stack_array(3, np.float64)
+    f_b = stack_array(3, np.float64)
+    for i in range(3):
+        w_b[i] = omega[i] - bias[i]
+        f_b[i] = force[i] - bias[3 + i]
+    ins_step(ins, w_b, f_b, dt)
+    f_n = mv(C, vec(f_b))  # not BLAS: its dispatch costs more than 9 products
     Phi, Qd = w.Phi, w.Qd
     Phi[:, :] = 0.0
     Qd[:, :] = 0.0
@@ -138,8 +145,8 @@ def predict(
     for i in range(3):
         Phi[P_ + i, V_ + i] = dt
         for j in range(3):
-            Phi[V_ + i, BA + j] = -C[i, j] * dt
-            Phi[PHI + i, BG + j] = -C[i, j] * dt
+            Phi[V_ + i, BA + j] = -C[i][j] * dt
+            Phi[PHI + i, BG + j] = -C[i][j] * dt
         Phi[BG + i, BG + i] = 1.0 - dt / nf.gyro_tau
         Phi[BA + i, BA + i] = 1.0 - dt / nf.accel_tau
         Qd[V_ + i, V_ + i] = nf.accel_psd * dt
@@ -165,19 +172,34 @@ def inject(ins: np.ndarray, bias: np.ndarray, dx: np.ndarray) -> None:
     ins[H] -= dx[P_ + 2]
     for i in range(3):
         ins[3 + i] += dx[V_ + i]
-    q = quat_mul(quat_from_rotation_vector(dx[PHI], dx[PHI + 1], dx[PHI + 2]), ins[Q].copy())
-    ins[Q] = q / math.sqrt(q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2)
+    q = _qmul(_qrot(dx[PHI], dx[PHI + 1], dx[PHI + 2]), (ins[6], ins[7], ins[8], ins[9]))
+    norm = math.sqrt(q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2)
+    for i in range(4):
+        ins[6 + i] = q[i] / norm
     for i in range(6):
         bias[i] += dx[BG + i]
     dx[:] = 0.0
+
+
+@jit_inline
+def _zero_rows(Hm: np.ndarray) -> np.ndarray:
+    for i in range(Hm.shape[0]):
+        for j in range(Hm.shape[1]):
+            Hm[i, j] = 0.0
+    return Hm
+
+
+@jit_inline
+def _depth(origin: Origin, ins: np.ndarray, Hm: np.ndarray) -> float:
+    Hm[0, P_ + 2] = 1.0
+    return ins_ned(ins, origin)[2]
 
 
 @jit
 def depth_model(origin: Origin, ins: np.ndarray) -> tuple[float, np.ndarray]:
     """The depth (m) the INS predicts and its Jacobian (1, N) over the error state."""
     Hm = np.zeros((1, N))
-    Hm[0, P_ + 2] = 1.0
-    return ins_ned(ins, origin)[2], Hm
+    return _depth(origin, ins, Hm), Hm
 
 
 @jit
@@ -185,26 +207,42 @@ def fuse_depth(
     nf: NavFilter, ins: np.ndarray, bias: np.ndarray, P: np.ndarray, depth: float, w: Workspace
 ) -> float:
     """A pressure depth (m). Returns the NIS (negative: rejected as an outlier)."""
-    d, Hm = depth_model(nf.origin, ins)
-    nis = update(P, w.dx, Hm, np.array([depth - d]), np.array([[nf.depth_var]]), CHI2_GATE_1)
+    Hm = _zero_rows(stack_array(N, np.float64).reshape((1, N)))
+    innovation = stack_array(1, np.float64)
+    R = stack_array(1, np.float64).reshape((1, 1))
+    innovation[0] = depth - _depth(nf.origin, ins, Hm)
+    R[0, 0] = nf.depth_var
+    nis = update(P, w.dx, Hm, innovation, R, CHI2_GATE_1)
     inject(ins, bias, w.dx)
     return nis
+
+
+@jit_inline
+def _body_velocity(ins: np.ndarray, pred: np.ndarray, Hm: np.ndarray, C: np.ndarray) -> None:
+    """pred and Hm (zeros) of :func:`body_velocity_model`; C (3, 3) is scratch."""
+    (
+        (C[0, 0], C[0, 1], C[0, 2]),
+        (C[1, 0], C[1, 1], C[1, 2]),
+        (C[2, 0], C[2, 1], C[2, 2]),
+    ) = _dcm_rows((ins[6], ins[7], ins[8], ins[9]))
+    v0, v1, v2 = ins[3], ins[4], ins[5]
+    for i in range(3):  # C^T v in BLAS's order (its bits: checked on the golden runs)
+        pred[i] = C[0, i] * v0 + C[1, i] * v1 + C[2, i] * v2
+    # v_b = C^T (I - [phi x]) (v + dv)  ->  d v_b = C^T dv + C^T [v x] phi
+    vx = np.array([[0.0, -v2, v1], [v2, 0.0, -v0], [-v1, v0, 0.0]])
+    CtV = C.T @ vx  # BLAS, whose rounding the filter's runs have
+    for i in range(3):
+        for j in range(3):
+            Hm[i, V_ + j] = C[j, i]
+            Hm[i, PHI + j] = CtV[i, j]
 
 
 @jit
 def body_velocity_model(ins: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The body-axes velocity over ground (m/s) the INS predicts and its Jacobian (3, N)."""
-    C = ins_dcm(ins)
-    v_n = ins[3:6].copy()
-    pred = C.T @ v_n
+    pred = np.empty(3)
     Hm = np.zeros((3, N))
-    # v_b = C^T (I - [phi x]) (v + dv)  ->  d v_b = C^T dv + C^T [v x] phi
-    vx = np.array([[0.0, -v_n[2], v_n[1]], [v_n[2], 0.0, -v_n[0]], [-v_n[1], v_n[0], 0.0]])
-    CtV = C.T @ vx
-    for i in range(3):
-        for j in range(3):
-            Hm[i, V_ + j] = C[j, i]
-            Hm[i, PHI + j] = CtV[i, j]
+    _body_velocity(ins, pred, Hm, np.empty((3, 3)))
     return pred, Hm
 
 
@@ -213,11 +251,10 @@ def position_model(origin: Origin, ins: np.ndarray) -> tuple[np.ndarray, np.ndar
     """The position (n, e, d) in the origin's NED frame (m) the INS predicts and its
     Jacobian (3, N): the identity on the position error, whose NED is the vehicle's own
     (the origin's frame is turned from it by the arc between them: 5e-5 rad at 300 m)."""
-    n, e, d = ins_ned(ins, origin)
     Hm = np.zeros((3, N))
     for i in range(3):
         Hm[i, P_ + i] = 1.0
-    return np.array([n, e, d]), Hm
+    return np.array(ins_ned(ins, origin)), Hm
 
 
 @jit
@@ -230,9 +267,14 @@ def fuse_body_velocity(
     w: Workspace,
 ) -> float:
     """A DVL bottom-track velocity over ground in the body axes (m/s)."""
-    pred, Hm = body_velocity_model(ins)
-    R = np.eye(3) * nf.dvl_var
-    nis = update(P, w.dx, Hm, v_b - pred, R, CHI2_GATE_3)
+    pred = stack_array(3, np.float64)
+    Hm = _zero_rows(stack_array(_N3, np.float64).reshape((3, N)))
+    _body_velocity(ins, pred, Hm, stack_array(9, np.float64).reshape((3, 3)))
+    R = _zero_rows(stack_array(9, np.float64).reshape((3, 3)))
+    for i in range(3):
+        R[i, i] = nf.dvl_var
+        pred[i] = v_b[i] - pred[i]  # the innovation
+    nis = update(P, w.dx, Hm, pred, R, CHI2_GATE_3)
     inject(ins, bias, w.dx)
     return nis
 
@@ -249,9 +291,14 @@ def fuse_position(
     w: Workspace,
 ) -> float:
     """A position fix (n, e, d) in the origin's NED frame (m): GPS at the surface, USBL."""
-    pred, Hm = position_model(nf.origin, ins)
-    R = np.diag(np.array([sigma_h**2, sigma_h**2, sigma_v**2]))
-    innovation = np.array([fix[0] - pred[0], fix[1] - pred[1], fix[2] - pred[2]])
+    pred = ins_ned(ins, nf.origin)
+    Hm = _zero_rows(stack_array(_N3, np.float64).reshape((3, N)))
+    R = _zero_rows(stack_array(9, np.float64).reshape((3, 3)))
+    innovation = stack_array(3, np.float64)
+    R[0, 0], R[1, 1], R[2, 2] = sigma_h**2, sigma_h**2, sigma_v**2
+    for i in range(3):
+        Hm[i, P_ + i] = 1.0
+        innovation[i] = fix[i] - pred[i]
     nis = update(P, w.dx, Hm, innovation, R, CHI2_GATE_3)
     inject(ins, bias, w.dx)
     return nis

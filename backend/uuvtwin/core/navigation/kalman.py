@@ -1,7 +1,8 @@
 """The Kalman filter's two moves, for any small measurement: propagate and update.
 
 Written out in loops: the matrices are 15x15 and the measurements one to three rows, where
-numpy's BLAS calls cost more than the arithmetic.
+numpy's BLAS calls cost more than the arithmetic; their scratch is on the stack, where an
+allocation would cost as much as a product.
 """
 
 import math
@@ -9,6 +10,14 @@ import math
 import numpy as np
 
 from uuvtwin.core._jit import jit
+from uuvtwin.core.borrowed import stack_array
+
+MAX_STATES = 32
+"""The largest state the two moves take: their scratch lives on the stack (no allocation)."""
+MAX_MEASUREMENTS = 4
+_MATRIX = MAX_STATES * MAX_STATES
+_COLUMNS = MAX_STATES * MAX_MEASUREMENTS
+_SMALL = MAX_MEASUREMENTS * MAX_MEASUREMENTS
 
 
 @jit
@@ -21,8 +30,12 @@ def propagate(P: np.ndarray, Phi: np.ndarray, Q: np.ndarray, work: np.ndarray) -
     (times a finite P), so the result has the dense product's bits at a fifth of the work.
     """
     n = P.shape[0]
-    cols = np.empty((n, n), dtype=np.int64)  # row i's nonzero columns, ascending
-    count = np.zeros(n, dtype=np.int64)
+    if n > MAX_STATES:
+        raise ValueError("propagate: more states than kalman.MAX_STATES")
+    cols = stack_array(_MATRIX, np.int64)[: n * n].reshape((n, n))  # row i's nonzero columns
+    count = stack_array(MAX_STATES, np.int64)
+    for i in range(n):
+        count[i] = 0
     for i in range(n):
         for k in range(n):
             if Phi[i, k] != 0.0:
@@ -70,14 +83,16 @@ def update(
     n^3 (and BLAS would not promise the same bits on every CPU).
     """
     m, n = H.shape
-    PHt = np.empty((n, m))
+    if n > MAX_STATES or m > MAX_MEASUREMENTS:
+        raise ValueError("update: more states or measurements than kalman's MAX_*")
+    PHt = stack_array(_COLUMNS, np.float64)[: n * m].reshape((n, m))
     for i in range(n):
         for j in range(m):
             acc = 0.0
             for k in range(n):
                 acc += P[i, k] * H[j, k]
             PHt[i, j] = acc
-    L = np.empty((m, m))  # S's lower Cholesky factor
+    L = stack_array(_SMALL, np.float64)[: m * m].reshape((m, m))  # S's lower Cholesky factor
     for i in range(m):
         for j in range(i + 1):
             acc = 0.0
@@ -98,7 +113,7 @@ def update(
                 acc -= L[i, k] * L[j, k]
             L[i, j] = acc / d
     nis = 0.0  # |L^-1 innovation|^2
-    z = np.empty(m)
+    z = stack_array(MAX_MEASUREMENTS, np.float64)
     for j in range(m):
         acc = innovation[j]
         for k in range(j):
@@ -107,7 +122,8 @@ def update(
         nis += z[j] * z[j]
     if nis > gate:
         return -nis
-    K = np.empty((n, m))  # K = P H^T S^-1: row i solves S k = (P H^T)[i]
+    # K = P H^T S^-1: row i solves S k = (P H^T)[i]
+    K = stack_array(_COLUMNS, np.float64)[: n * m].reshape((n, m))
     for i in range(n):
         for j in range(m):
             acc = PHt[i, j]
@@ -122,15 +138,15 @@ def update(
     for i in range(n):
         for j in range(m):
             dx[i] += K[i, j] * innovation[j]
-    B = np.empty((n, n))
+    B = stack_array(_MATRIX, np.float64)[: n * n].reshape((n, n))
     for i in range(n):
         for k in range(n):
             acc = P[i, k]
             for j in range(m):
                 acc -= K[i, j] * PHt[k, j]
             B[i, k] = acc
-    BHt = np.empty((n, m))
-    KR = np.empty((n, m))
+    BHt = stack_array(_COLUMNS, np.float64)[: n * m].reshape((n, m))
+    KR = stack_array(_COLUMNS, np.float64)[: n * m].reshape((n, m))
     for i in range(n):
         for j in range(m):
             acc = 0.0
