@@ -2,6 +2,7 @@
 
 import math
 
+import numba
 import numpy as np
 import pymap3d as pm
 import pymap3d.latitude
@@ -19,6 +20,8 @@ from uuvtwin.core.geodesy import (
     GM,
     OMEGA_IE,
     A,
+    B,
+    F,
     Origin,
     ecef_to_geodetic,
     geodetic_to_ecef,
@@ -102,6 +105,28 @@ def test_ecef_round_trip_against_pymap3d(lat_deg, h):
     assert abs(lat2 - lat) * (A + h) < 1e-6
     assert abs(h2 - h) < 1e-6
     assert abs(lon2 - lon) * (A + h) * math.cos(lat) < 1e-6
+
+
+@numba.njit
+def _four_passes(x, y, z):
+    """ecef_to_geodetic's latitude as it was: always four passes."""
+    p = math.hypot(x, y)
+    beta = math.atan2(z, p * (1.0 - F))
+    lat = 0.0
+    for _ in range(4):
+        sb, cb = math.sin(beta), math.cos(beta)
+        lat = math.atan2(z + E2 / (1.0 - E2) * B * sb**3, p - E2 * A * cb**3)
+        beta = math.atan2((1.0 - F) * math.sin(lat), math.cos(lat))
+    return lat
+
+
+def test_the_iteration_ends_at_its_fixed_point_with_the_four_passes_bits():
+    rng = np.random.default_rng(11)
+    for h_span in (100.0, 1e4, 1e7):  # near the ellipsoid, and far above it
+        for _ in range(2000):
+            lat, lon = rng.uniform(-1.5, 1.5), rng.uniform(-math.pi, math.pi)
+            x, y, z = geodetic_to_ecef(lat, lon, rng.uniform(-h_span, h_span))
+            assert ecef_to_geodetic(x, y, z)[0] == _four_passes(x, y, z)
 
 
 def test_many_variants_agree_with_the_scalar_kernels():

@@ -161,6 +161,44 @@ def test_compiled_and_plain_agree() -> None:
     assert twin_values() == plain  # bit for bit
 
 
+def _rays(bed: Seabed, n: int, seed: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    north = bed.north0 + bed.cell_size * (bed.depth.shape[0] - 1)
+    east = bed.east0 + bed.cell_size * (bed.depth.shape[1] - 1)
+    out = np.empty(n)
+    for k in range(n):
+        origin = np.array(
+            [rng.uniform(bed.north0, north), rng.uniform(bed.east0, east), rng.uniform(-5, 70)]
+        )
+        direction = rng.standard_normal(3)
+        direction[2] = abs(direction[2]) if k % 4 else -abs(direction[2])
+        out[k] = ray_intersect(bed, origin, direction / np.linalg.norm(direction), 80.0)
+    return out
+
+
+def test_the_march_above_the_shallowest_node_changes_no_bit(bed: Seabed) -> None:
+    # the march skips its look-ups above the shallowest node: the same points, the same sums
+    assert bed.shallowest == bed.depth.min()
+    blind = bed._replace(shallowest=-math.inf)
+    hits = _rays(bed, 3000, 7)
+    np.testing.assert_array_equal(hits, _rays(blind, 3000, 7))  # NaN where both miss
+    assert 1000 < np.isfinite(hits).sum() < 2900
+    # a node without a depth makes the bound NaN, so every step looks and meets it: a ray
+    # passing over the hole well above the seabed is lost, as it was before the bound
+    holed = bed.depth.copy()
+    holed[160, 160] = np.nan
+    assert math.isnan(float(np.min(holed)))
+    over = np.array([bed.north0 + 150 * bed.cell_size, bed.east0 + 160 * bed.cell_size, 10.0])
+    slope = np.array([1.0, 0.0, 0.1]) / math.hypot(1.0, 0.1)
+    for shallowest in (float(np.min(holed)), -math.inf):
+        assert math.isnan(
+            ray_intersect(bed._replace(depth=holed, shallowest=shallowest), over, slope, 900.0)
+        )
+    # (a bound that ignored the NaN would skip the hole and find the seabed far beyond it)
+    skipping = bed._replace(depth=holed, shallowest=float(np.nanmin(holed)))
+    assert ray_intersect(skipping, over, slope, 900.0) > 300.0
+
+
 # ---- synthetic -----------------------------------------------------------------------------
 
 

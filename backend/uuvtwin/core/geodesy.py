@@ -105,9 +105,11 @@ def ecef_to_geodetic(x: float, y: float, z: float) -> tuple[float, float, float]
     """Geodetic (lat, lon, h), rad, rad, m, of an ECEF point (not at the earth's centre).
 
     Bowring's parametric-latitude iteration: near the ellipsoid each pass gains about the
-    factor e⁴ (~1e-5), so three passes reach rounding; a fourth costs nothing and covers
-    heights of thousands of km. The height comes from the form that has no cancellation
-    at the poles or the equator.
+    factor e⁴ (~1e-5), so three passes reach rounding; a fourth covers heights of thousands
+    of km. A pass that gives back the β it started from is a fixed point, whose every later
+    pass would give the same latitude: it ends there (near the ellipsoid after two passes,
+    three times in four), with the four passes' bits. The height comes from the form that
+    has no cancellation at the poles or the equator.
     """
     lon = math.atan2(y, x)
     p = math.hypot(x, y)
@@ -117,7 +119,10 @@ def ecef_to_geodetic(x: float, y: float, z: float) -> tuple[float, float, float]
     for _ in range(4):
         sb, cb = math.sin(beta), math.cos(beta)
         lat = math.atan2(z + ep2 * B * sb**3, p - E2 * A * cb**3)
-        beta = math.atan2((1.0 - F) * math.sin(lat), math.cos(lat))
+        nxt = math.atan2((1.0 - F) * math.sin(lat), math.cos(lat))
+        if nxt == beta:
+            break
+        beta = nxt
     s = math.sin(lat)
     h = p * math.cos(lat) + z * s - A * math.sqrt(1.0 - E2 * s * s)
     return lat, lon, h

@@ -56,6 +56,9 @@ class Seabed(NamedTuple):
     """m, spacing of the nodes, the same north and east."""
     depth: np.ndarray
     """(n_north, n_east) m, seabed depth below the mean surface, positive down."""
+    shallowest: float = -math.inf
+    """m, the grid's least depth (NaN if a node is): :func:`ray_intersect` marches above it
+    without looking the seabed up. -inf: not known, look up every step."""
 
 
 class SeabedSettings(BaseModel):
@@ -134,9 +137,8 @@ def _grid_shape(settings: SeabedSettings) -> tuple[int, int]:
 
 def _seabed(north0: float, east0: float, cell_size: float, depth: np.ndarray) -> Seabed:
     """A Seabed of plain floats and a contiguous float64 grid (one numba signature)."""
-    return Seabed(
-        float(north0), float(east0), float(cell_size), np.ascontiguousarray(depth, np.float64)
-    )
+    grid = np.ascontiguousarray(depth, np.float64)
+    return Seabed(float(north0), float(east0), float(cell_size), grid, float(np.min(grid)))
 
 
 def synthetic_seabed(settings: SeabedSettings, rng: np.random.Generator) -> Seabed:
@@ -347,6 +349,9 @@ _MARCH_FRACTION = 0.25
 """Ray march step as a fraction of a cell of horizontal travel."""
 _BISECT_TOL = 1e-4
 """m, bracket left by bisection before the last (linear) step; the error is far below it."""
+_CLEAR = 1e-9
+"""m, how far above the shallowest node a point must be to skip its look-up (a bilinear
+depth can round below its nodes' by some 1e-14 m)."""
 
 
 @jit
@@ -379,8 +384,17 @@ def ray_intersect(
     if horizontal * max_range > _MARCH_FRACTION * bed.cell_size:
         step = _MARCH_FRACTION * bed.cell_size / horizontal
     s_lo = 0.0
+    # Above the shallowest node no point is below the seabed (a bilinear depth lies between
+    # its nodes'), so the march steps on there without looking, by the same sums as it would
+    # with each look-up: the same points, the same result.
+    clear = bed.shallowest - _CLEAR if math.isfinite(dx + dy + dz) else -math.inf
+    looked = True  # whether f_lo is s_lo's
     while True:
         s_hi = min(s_lo + step, max_range)
+        if z0 + s_hi * dz < clear and s_hi < max_range:
+            s_lo = s_hi
+            looked = False
+            continue
         f_hi = z0 + s_hi * dz - seabed_depth(bed, x0 + s_hi * dx, y0 + s_hi * dy)
         if f_hi >= 0.0:
             break
@@ -388,6 +402,9 @@ def ray_intersect(
             return np.nan
         s_lo = s_hi
         f_lo = f_hi
+        looked = True
+    if not looked:
+        f_lo = z0 + s_lo * dz - seabed_depth(bed, x0 + s_lo * dx, y0 + s_lo * dy)
     while s_hi - s_lo > _BISECT_TOL:
         s_mid = 0.5 * (s_lo + s_hi)
         f_mid = z0 + s_mid * dz - seabed_depth(bed, x0 + s_mid * dx, y0 + s_mid * dy)
