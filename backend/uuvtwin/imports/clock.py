@@ -104,27 +104,28 @@ class Clock:
         line prefixes' times (NaN: none)."""
         return _times(time, time_of_day, prefix, self.state)
 
-    def place(self, reading: Reading, prefix: float | None) -> Iterator[Timed]:
+    def place(self, readings: list[Reading], prefixes: list[float | None]) -> Iterator[Timed]:
+        """The readings (in the stream's order) with their times; those before any time
+        wait for the first one. ``prefixes``: each one's line prefix's time."""
         nan = math.nan
-        own = reading.time if reading.time is not None else nan
-        tod = reading.time_of_day if reading.time_of_day is not None else nan
-        t = float(
-            self.times(
-                np.array([own]), np.array([tod]), np.array([nan if prefix is None else prefix])
-            )[0]
-        )
-        if t != t:
-            if len(self._waiting) < MAX_WAITING:
-                self._waiting.append(reading)
-            else:
-                self.report.problem("start", "a reading before any time in the log: dropped")
-            return
-        if self._waiting:
-            self.report.note("readings before the log's first time take that time")
-            for r in self._waiting:
-                yield t, r
-            self._waiting.clear()
-        yield t, reading
+        times = self.times(
+            np.array([nan if r.time is None else r.time for r in readings]),
+            np.array([nan if r.time_of_day is None else r.time_of_day for r in readings]),
+            np.array([nan if p is None else p for p in prefixes]),
+        ).tolist()
+        for t, reading in zip(times, readings, strict=True):
+            if t != t:
+                if len(self._waiting) < MAX_WAITING:
+                    self._waiting.append(reading)
+                else:
+                    self.report.problem("start", "a reading before any time in the log: dropped")
+                continue
+            if self._waiting:
+                self.report.note("readings before the log's first time take that time")
+                for r in self._waiting:
+                    yield t, r
+                self._waiting.clear()
+            yield t, reading
 
     def close(self) -> None:
         if self._waiting:

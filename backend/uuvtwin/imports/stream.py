@@ -54,6 +54,7 @@ def read(path: Path, report: Report, fmt: str, progress: Progress | None = None)
             window = keep + chunk
             with collector_paused():
                 readings = decoder.feed(chunk)
+            prefixes: list[float | None] = []
             for r in readings:
                 report.kind(r.kind).decoded += 1
                 prefix = None
@@ -62,7 +63,8 @@ def read(path: Path, report: Report, fmt: str, progress: Progress | None = None)
                     start = window.rfind(b"\n", 0, at) + 1
                     if at > start:
                         prefix = prefix_time(window[start:at])
-                yield from clock.place(r, prefix)
+                prefixes.append(prefix)
+            yield from clock.place(readings, prefixes)
             if last:
                 break
             done += len(chunk)
