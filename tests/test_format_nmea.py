@@ -621,3 +621,57 @@ def test_an_unreadable_sentence_says_which_field() -> None:
     ]
     assert dec.counters.framing_errors == 2
     assert dec.counters.skipped == len(short) + len(bad) + 4
+
+
+# -- the import's reader: times from the sentences and the log's prefixes ---------------------
+
+
+@pytest.mark.parametrize("chunk", [1 << 20, 50])
+def test_import_times_from_sentences_prefixes_and_midnight(
+    tmp_path: Path, chunk: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The clock's rules, on a log read a chunk at a time (50 bytes: a reading waits across
+    chunks): a reading before any time takes the first; a GGA with a prefix takes the
+    prefix's nearest day (the prefix clock two hours ahead, local time); a prefix alone is
+    shifted by that offset; an RMC dates the GGAs after it, across midnight; a reading with no
+    time at all takes the last."""
+    from uuvtwin.imports import readers, stream
+    from uuvtwin.imports.report import Report
+
+    monkeypatch.setattr(stream, "CHUNK", chunk)
+    hdt = checksummed("HEHDT,10.0,T")
+    rmc = checksummed("GPRMC,000001.00,A,4807.038,N,01131.000,E,022.4,084.4,010923,003.1,W")
+
+    def gga(clock: str) -> str:
+        return checksummed(f"GPGGA,{clock},4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,")
+
+    lines = [
+        hdt,
+        f"2023-09-01 01:59:59.5 | {gga('235959.00')}",
+        f"2023-09-01 02:00:00.5 | {hdt}",
+        rmc,
+        gga("235959.50"),
+        gga("000000.50"),
+        hdt,
+    ]
+    path = tmp_path / "times.nmea"
+    path.write_text("\n".join(lines) + "\n")
+    report = Report("nmea")
+    items = list(readers.read(path, "nmea", report))
+
+    def utc(*when: float) -> float:
+        whole = datetime(*(int(w) for w in when), tzinfo=UTC).timestamp()  # type: ignore[misc]
+        return whole + when[-1] % 1
+
+    first = utc(2023, 8, 31, 23, 59, 59)
+    assert [r.kind for _, r in items] == ["HDT", "GGA", "HDT", "RMC", "GGA", "GGA", "HDT"]
+    assert [t for t, _ in items] == [
+        first,
+        first,
+        utc(2023, 9, 1, 0, 0, 0),  # 02:00:00.5 on the prefix clock, 7200.5 s ahead
+        utc(2023, 9, 1, 0, 0, 1),
+        utc(2023, 9, 1, 23, 59, 59.5),
+        utc(2023, 9, 2, 0, 0, 0.5),
+        utc(2023, 9, 2, 0, 0, 0.5),
+    ]
+    assert "readings before the log's first time take that time" in report.notes
