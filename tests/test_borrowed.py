@@ -6,6 +6,7 @@ test, no atomic), read here by a small intrinsic; the rest is what must not chan
 is the caller's, writes go through, and the Python objects' counts are as they were.
 """
 
+import gc
 import sys
 from typing import Any, NamedTuple
 
@@ -68,8 +69,9 @@ def _use(value: Outer, n: int) -> float:
 
 
 def _outer() -> Outer:
+    name = "".join(["do", "ck"])  # not interned: its count is this test's alone
     return Outer(
-        Inner(np.arange(6.0).reshape(2, 3), 0.5), np.zeros(4), "dock", (np.ones(2), np.zeros(3))
+        Inner(np.arange(6.0).reshape(2, 3), 0.5), np.zeros(4), name, (np.ones(2), np.zeros(3))
     )
 
 
@@ -80,8 +82,10 @@ def test_every_array_of_a_nested_tuple_is_borrowed() -> None:
 
 
 def test_the_data_is_the_callers_and_no_count_moves() -> None:
+    _use(_outer(), 1)  # compiled before counting
     value = _outer()
     arrays = (value.inner.table, value.vector, value.pair[0], value.pair[1], value.name)
+    gc.collect()
     before = [sys.getrefcount(a) for a in arrays]
     total = _use(value, 10)
     assert total == 10 * (4.0 + 4 + 2.0)
@@ -89,6 +93,7 @@ def test_the_data_is_the_callers_and_no_count_moves() -> None:
     assert value.pair[1][0] == 9.0
     for _ in range(1000):
         _use(value, 3)
+    gc.collect()
     assert [sys.getrefcount(a) for a in arrays] == before
 
 
