@@ -4,10 +4,10 @@ dock. The paper's Mode 2: where a field run leaves the model before the next tes
 
 Each recording's pose is its truth where it has one (a simulation), else its estimate (a
 log has none): a simulation is compared where the vehicle was, not where its navigation
-thought it was, which is what its dials show. Positions are compared on the earth: B's latitude/longitude are put in A's local
-NED frame, so two recordings with different origins still compare; where a frame has no
-latitude/longitude its own NED position is taken (the frames are then assumed to share an
-origin, and the summary says so).
+thought it was, which is what its dials show. Positions are compared on the earth: B's
+latitude/longitude are put in A's local NED frame, so two recordings with different
+origins still compare; where a frame has no latitude/longitude its own NED position is
+taken (the frames are then assumed to share an origin, and the summary says so).
 
 By distance, each recording is reduced to its approach (the frames where its distance to
 the dock is lower than ever before) and B's values are interpolated at A's distances: two
