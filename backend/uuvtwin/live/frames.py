@@ -351,7 +351,7 @@ class FrameBuilder:
             raise ValueError("the previous run of readings is not all applied")
         run = _Run(times)
         n = len(times)
-        held: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray, list[list[Any]]]] = {}
+        held: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         seen: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         valid_at = np.ones(n, dtype=bool)
         geo = np.zeros(n, dtype=bool)
@@ -360,17 +360,15 @@ class FrameBuilder:
 
         when = run.at
 
-        def hold(name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[list[Any]]]:
+        def hold(name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
             if name not in held:
                 value, source = np.zeros(n), np.zeros(n, dtype=np.int8)
-                lists: list[list[Any]] = []
-                """value and source as lists, once filled (a list's item is cheaper)"""
 
                 def apply(i: int) -> None:
-                    values, sources = lists
-                    self._held[name] = Held(values[i], when[i], _SOURCES[sources[i]])
+                    # an item a frame: cheaper than the whole column as a list
+                    self._held[name] = Held(float(value[i]), when[i], _SOURCES[source[i]])
 
-                held[name] = (run.channel(apply), value, source, lists)
+                held[name] = (run.channel(apply), value, source)
             return held[name]
 
         def sensor(name: str) -> tuple[np.ndarray, np.ndarray]:
@@ -436,7 +434,7 @@ class FrameBuilder:
                         raise ValueError("body velocities are dead-reckoned one by one: add()")
                     values = c.values[key][rows]
                     finite = np.isfinite(values)
-                    has, value, sources, _ = hold(name)
+                    has, value, sources = hold(name)
                     has[where[finite]] = True
                     value[where[finite]] = values[finite]
                     sources[where[finite]] = _SOURCES.index(source)
@@ -471,8 +469,6 @@ class FrameBuilder:
         if self.origin is None and first_geodetic < n:
             # one by one, the first position received would have made it
             self._ned(float(lat[first_geodetic]), float(lon[first_geodetic]))
-        for _, values, codes, lists in held.values():
-            lists[:] = [values.tolist(), codes.tolist()]
         run.close()
         self._run = run
 
