@@ -7,7 +7,10 @@ in CPU time (``time.process_time``: on a shared machine the wall clock mostly me
 others), per frame, best of 7 runs of 30 frames, after a first run that compiles (or loads)
 the kernels: ``render`` (region of interest around the light, the background drawn by
 inverse-CDF lookup), ``image_navigation`` (smoothing, Otsu, connected components on the
-occupied rows and columns, centroid) and their sum, with one OpenCV thread and with
+occupied rows and columns, centroid) and their sum, and the frame as the docking flies it
+(each frame rendered, navigated and dropped: the 30 frames the render's figure keeps alive
+cost it some 75 fresh pages each, ~0.1–0.25 ms of system time on this machine, that a
+dropped frame's reused memory does not), with one OpenCV thread and with
 OpenCV's default (on a frame this small the threads mostly add synchronisation, and their
 CPU time counts too). Target (issue 13): render + navigation <= 1 ms a frame.
 
@@ -67,10 +70,15 @@ def sample(threads: int, baseline: bool = False) -> dict[str, float]:
         for im in images:
             image_navigation(im, settings)
 
+    def fly() -> None:  # as the docking does: each frame navigated, then dropped
+        for _ in range(FRAMES):
+            image_navigation(render(camera, R, light, axis, 25.0, settings, optics, rng), settings)
+
     cpu = time.process_time
     got = {
         "render_ms": best(frames, 7, cpu) / FRAMES * 1e3,
         "navigation_ms": best(navigate, 7, cpu) / FRAMES * 1e3,
+        "flown_ms": best(fly, 7, cpu) / FRAMES * 1e3,
     }
     got["frame_ms"] = got["render_ms"] + got["navigation_ms"]
     if baseline:
@@ -104,6 +112,7 @@ def alone() -> None:
             f"  render + navigation {got['frame_ms']:6.3f} ms/frame; target <= {TARGET_MS:g} ms: "
             f"{got['frame_ms'] / TARGET_MS:.2f} of target"
         )
+        print(f"  frame as flown (each rendered, navigated, dropped) {got['flown_ms']:6.3f} ms")
         print(f"  (not in the frame: its JPEG for a watcher {got['jpeg_ms']:6.3f} ms)")
 
 
@@ -122,7 +131,7 @@ def versus(other: Path, rounds: int) -> None:
             )
             got[tree].append(json.loads(out.stdout))
     print(f"load average {os.getloadavg()[0]:.1f} at the end; medians of {rounds} rounds, ms")
-    for key in ("render_ms", "navigation_ms", "frame_ms"):
+    for key in ("render_ms", "navigation_ms", "frame_ms", "flown_ms"):
         mine = statistics.median(r[key] for r in got[HERE])
         theirs = statistics.median(r[key] for r in got[other])
         print(f"{key:14s} this {mine:6.3f}  other {theirs:6.3f}  this/other {mine / theirs:5.2f}")
