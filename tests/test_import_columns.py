@@ -1,7 +1,9 @@
-"""A .tlog imported from the reader's columns (no object a message) makes the recording and
-the report that its readings fed one by one make, topic by topic and message by message; the
-frames hold the file's own messages as pymavlink reads them; offsets past 2**31 bytes."""
+"""A .tlog or an NMEA log imported from the reader's columns (no object a message) makes the
+recording and the report that its readings fed one by one make, topic by topic and message by
+message; the frames hold the file's own messages as pymavlink reads them; offsets past 2**31
+bytes."""
 
+import datetime
 import math
 import random
 import struct
@@ -13,8 +15,9 @@ import pytest
 from mcap.reader import make_reader
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
+from pynmeagps import GET, NMEAMessage
 
-from uuvtwin.imports import build, readers, tlog
+from uuvtwin.imports import build, readers, stream, tlog
 from uuvtwin.imports.report import Report
 from uuvtwin.live.frames import Dock
 
@@ -115,7 +118,7 @@ def imported(
     path: Path, folder: Path, monkeypatch: pytest.MonkeyPatch, columns: bool, **options: Any
 ) -> tuple[dict[str, Any], dict[str, list[tuple[int, Any]]]]:
     """The import's report and recording, from the reader's columns or its readings."""
-    monkeypatch.setattr(build, "COLUMNS", ("tlog",) if columns else ())
+    monkeypatch.setattr(readers, "COLUMNS", readers.COLUMNS if columns else ())
     one_by_one.clear()
     out = folder / ("columns" if columns else "readings")
     report = build.import_file(path, out, build.Options(**options))
@@ -158,6 +161,95 @@ def test_columns_make_the_recording_of_the_readings(
     assert sources == {None, "fused", "filter"}
     if "dock" in options:
         assert {f["mode"] for f in frames} > {0}
+
+
+def nmea_dive(seconds: float) -> bytes:
+    """An NMEA log by pynmeagps' writer: GGA (no fix for the first 10 s), RMC and VTG at 1 Hz,
+    after them HDT and THS at 10 Hz (THS unknown every 50th; the time they take is the last
+    GGA's or RMC's), 5 s without anything halfway."""
+    out = []
+    for k in range(round(seconds * 10)):
+        t = k / 10
+        if seconds / 2 < t < seconds / 2 + 5:
+            continue
+        if k % 10 == 0:
+            clock = datetime.datetime.fromtimestamp(T0 + t, datetime.UTC)
+            lat, lon = LAT + 2.0 * math.sin(t / 30) / 111_000, LON + 0.3 * t / 75_000
+            fix = {"lat": lat, "NS": "N", "lon": lon, "EW": "E"}
+            quality = 1 if t > 10 else 0
+            out.append(
+                NMEAMessage(
+                    "GP",
+                    "GGA",
+                    GET,
+                    time=clock.time(),
+                    quality=quality,
+                    numSV=8,
+                    HDOP=0.9,
+                    alt=-2.0,
+                    altUnit="M",
+                    sep=48.0,
+                    sepUnit="M",
+                    **fix,
+                )
+            )
+            out.append(
+                NMEAMessage(
+                    "GP",
+                    "RMC",
+                    GET,
+                    time=clock.time(),
+                    date=clock.date(),
+                    status="A" if t > 10 else "V",
+                    spd=0.6,
+                    cog=90.0,
+                    posMode="A",
+                    **fix,
+                )
+            )
+            out.append(
+                NMEAMessage(
+                    "GP",
+                    "VTG",
+                    GET,
+                    cogt=90.0,
+                    cogtUnit="T",
+                    sogn=0.6,
+                    sognUnit="N",
+                    sogk=1.1,
+                    sogkUnit="K",
+                    posMode="A",
+                )
+            )
+        heading = math.degrees(0.02 * t + 3.0) % 360
+        out.append(NMEAMessage("HE", "HDT", GET, headingT=round(heading, 1), headingTu="T"))
+        mode = "V" if k % 50 == 0 else "A"
+        out.append(NMEAMessage("IN", "THS", GET, headt=round(heading, 2), mi=mode))
+    return b"".join(m.serialize() for m in out)
+
+
+@pytest.mark.parametrize("options", [{}, {"dock": DOCK}])
+def test_an_nmea_log_from_columns_makes_the_recording_of_its_readings(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, options: dict[str, Any]
+) -> None:
+    path = tmp_path / "dive.nmea"
+    path.write_bytes(nmea_dive(900.0))
+    monkeypatch.setattr(stream, "CHUNK", 1 << 16)
+    assert path.stat().st_size > 4 * stream.CHUNK  # runs across chunks
+    ours, recorded = imported(path, tmp_path, monkeypatch, True, **options)
+    theirs, reference = imported(path, tmp_path, monkeypatch, False, **options)
+    assert ours == theirs
+    assert ours["time"]["gaps"]  # the 5 s without sentences
+    assert recorded == reference
+    frames = [f for _, f in recorded["/uuvtwin/frame"]]
+    assert len(frames) > 8_500
+    # each frame's heading is the last HDT/THS stamped before it: the one sent 0.9 s after
+    # the last whole second's GGA (0.1 degree of resolution), but at the gap's edges
+    headings = [(f["t"], f["estimate"]["attitude"][2]) for f in frames if f.get("estimate")]
+    assert len(headings) > 8_500
+    for t, heading in [(t, h) for t, h in headings if not 449 < t < 456]:
+        sent = math.floor(t + 1e-6) + 0.9
+        assert abs(math.remainder(heading - (0.02 * sent + 3.0), 2 * math.pi)) < 1e-3, t
 
 
 def test_a_log_back_in_time_is_put_in_order_as_the_readings_are(

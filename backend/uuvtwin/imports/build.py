@@ -60,8 +60,6 @@ HEAD = 5000
 MEDIA_TYPE = "application/octet-stream"
 META = "uuvtwin.import"
 """the metadata record that says how the recording was imported"""
-COLUMNS = ("tlog",)
-"""formats whose reader gives columns: their readings never become objects"""
 
 Progress = Callable[[str, float, int], None]
 """(phase, fraction of the file read, messages decoded so far)"""
@@ -241,7 +239,7 @@ def import_file(
     options = options or Options()
     fmt = options.format or detect(path)
     report = Report(fmt)
-    if fmt in COLUMNS:
+    if fmt in readers.COLUMNS:
         try:
             return _import(path, recordings, options, fmt, report, progress, name)
         except _DisorderedError:
@@ -264,7 +262,7 @@ def _import(
     step = (lambda f: progress("decoding", f, report.decoded)) if progress is not None else None
     source: _Source
     if columns:
-        source = _TlogColumns(path, report, step)
+        source = _Columns(readers.batches(path, fmt, report, step))
     else:
         source = _Readings(readers.read(path, fmt, report, step, options.mapping), report)
     found = source.head()
@@ -416,17 +414,16 @@ class _Readings:
             line.frames.add(r, t_abs)
 
 
-class _TlogColumns:
-    """A .tlog's readings as the reader's columns, a batch at a time, fed to the frame
-    builder a run at a time (:meth:`FrameBuilder.feed`): no object a message. The .tlog's
-    times are the ground station's, in order: a log whose times go back, or jump by more
-    than :data:`JUMP`, raises :class:`_DisorderedError` (the readings one by one then put it in
-    order or drop the damaged times, as for every other format)."""
+class _Columns:
+    """A log's readings as its reader's columns, a batch at a time, fed to the frame builder a
+    run at a time (:meth:`FrameBuilder.feed`): no object a message. A .tlog's times are the
+    ground station's, an NMEA log's its sentences' or its prefixes', in order: a log whose
+    times go back, or jump by more than :data:`JUMP`, raises :class:`_DisorderedError` (the
+    readings one by one then put it in order or drop the damaged times, as for every other
+    format)."""
 
-    def __init__(self, path: Path, report: Report, step: Callable[[float], None] | None) -> None:
-        from uuvtwin.imports import tlog
-
-        self.batches = (_batch(b) for b in tlog.batches(path, report, step) if b)
+    def __init__(self, batches: Iterator[list[tuple[np.ndarray, Any]]]) -> None:
+        self.batches = (_batch(b) for b in batches if b)
         self.first: list[_Batch] = []
         self.previous: float | None = None
 

@@ -22,6 +22,9 @@ IMPORTABLE = (
     "wl-dvl",
     "csv",
 )
+COLUMNS = ("tlog", "nmea")
+"""formats whose reader also gives its readings as columns (:func:`batches`): an import of
+them never makes an object a reading"""
 
 
 def read(
@@ -54,3 +57,16 @@ def read(
     if fmt in ("mavlink", "uuvtwin", "nmea", "wl-dvl"):
         return stream.read(path, report, fmt, progress)
     raise UnreadableLogError(f"format {fmt!r}: the formats are {', '.join(IMPORTABLE)}")
+
+
+def batches(
+    path: Path, fmt: str, report: Report, progress: Progress | None = None
+) -> Iterator[stream.Batch]:
+    """The readings of a format in :data:`COLUMNS` as columns, a stretch at a time."""
+    if fmt == "tlog":
+        from uuvtwin.imports import tlog
+
+        return tlog.batches(path, report, progress)
+    if fmt == "nmea":
+        return stream.batches(path, report, progress)
+    raise ValueError(f"format {fmt!r} has no column reader: those are {', '.join(COLUMNS)}")

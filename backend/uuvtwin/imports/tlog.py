@@ -27,7 +27,7 @@ from uuvtwin.imports.detect import (
 )
 from uuvtwin.imports.mapped import forget
 from uuvtwin.imports.report import Report
-from uuvtwin.imports.stream import collector_paused, counted
+from uuvtwin.imports.stream import counted, timed
 from uuvtwin.imports.topics import Timed
 from uuvtwin.live.formats import mavlink
 
@@ -77,14 +77,7 @@ offsets are in the file"""
 
 def read(path: Path, report: Report, progress: Progress | None = None) -> Iterator[Timed]:
     for batch in batches(path, report, progress):
-        with collector_paused():
-            made = mavlink.readings([columns for _, columns in batch])
-        if len(batch) == 1:
-            yield from zip(batch[0][0].tolist(), made, strict=True)
-        elif batch:
-            order = np.argsort(np.concatenate([c.order for _, c in batch]), kind="stable")
-            times = np.concatenate([t for t, _ in batch])[order]
-            yield from zip(times.tolist(), made, strict=True)
+        yield from timed(batch)
 
 
 def batches(path: Path, report: Report, progress: Progress | None = None) -> Iterator[Batch]:
