@@ -5,19 +5,27 @@ and the run still a pure function of (scenario, seed, changes)."""
 import numpy as np
 
 from uuvtwin.core.control.autopilot import AutopilotSettings
-from uuvtwin.core.environment.current import CurrentSettings
+from uuvtwin.core.environment.current import CurrentProcess, CurrentSettings
 from uuvtwin.core.scenarios.flight import advance, take_off
 from uuvtwin.core.scenarios.models import Scenario
-from uuvtwin.core.scenarios.prepared import prepare
+from uuvtwin.core.scenarios.prepared import draw_current, prepare, streams
 from uuvtwin.core.scenarios.presets import preset
 from uuvtwin.core.scenarios.retune import (
     change_autopilot,
     change_current,
-    currents_with_changes,
     next_sample,
 )
 
 SEED = 4
+
+
+def currents_with_changes(
+    first: CurrentSettings, changes: list[tuple[int, CurrentSettings]], seed: int, dt: float, n: int
+) -> np.ndarray:
+    """(n, 3) the current at steps 0..n-1 drawn whole, its settings changing at the given steps
+    (clipped into the run): what a flight's windows must add up to."""
+    process = CurrentProcess(first, streams(seed)["current"])
+    return draw_current(process, [(min(max(k, 0), n), s) for k, s in changes], 0, n, dt)
 
 
 def _scenario() -> Scenario:

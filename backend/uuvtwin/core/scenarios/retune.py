@@ -7,27 +7,10 @@ the current's random draws are the same ones, only bounded differently from that
 
 from collections.abc import Sequence
 
-import numpy as np
-
 from uuvtwin.core.control.autopilot import AutopilotSettings, autopilot
-from uuvtwin.core.environment.current import CurrentProcess, CurrentSettings
+from uuvtwin.core.environment.current import CurrentSettings
 from uuvtwin.core.scenarios.flight import Flight, draw_window_current
 from uuvtwin.core.scenarios.models import Scenario
-from uuvtwin.core.scenarios.prepared import draw_current, streams
-
-
-def currents_with_changes(
-    first: CurrentSettings,
-    changes: Sequence[tuple[int, CurrentSettings]],
-    seed: int,
-    dt: float,
-    n: int,
-) -> np.ndarray:
-    """(n, 3) the current at steps 0..n-1 when its settings change at the given steps
-    (ascending, clipped into the run). With no changes this is exactly what
-    :attr:`prepared.Prepared.currents` draws."""
-    process = CurrentProcess(first, streams(seed)["current"])
-    return draw_current(process, [(min(max(k, 0), n), s) for k, s in changes], 0, n, dt)
 
 
 def change_current(flight: Flight, changes: Sequence[tuple[int, CurrentSettings]]) -> int:
