@@ -63,6 +63,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from uuvtwin.core._jit import jit
+from uuvtwin.core.borrowed import stack_array
 from uuvtwin.core.environment.seabed import Seabed, ray_intersect
 from uuvtwin.core.vehicle.dynamics import rotation, rotation_rows
 
@@ -299,7 +300,8 @@ def dvl_measure(
     """
     R = rotation_rows(eta[3], eta[4], eta[5])
     rm = params.mount_position
-    origin = np.empty(3)
+    # scratch on the stack: a ping allocates nothing
+    origin = stack_array(3, np.float64)
     for k in range(3):
         origin[k] = eta[k] + R[k][0] * rm[0] + R[k][1] * rm[1] + R[k][2] * rm[2]
     u, v, w, p, q, r = nu[0], nu[1], nu[2], nu[3], nu[4], nu[5]
@@ -310,8 +312,8 @@ def dvl_measure(
     sigma_v = params.velocity_noise + params.velocity_noise_fraction * math.sqrt(
         vt0 * vt0 + vt1 * vt1 + vt2 * vt2
     )
-    noise_v = np.empty(N_BEAMS_MAX)
-    noise_r = np.empty(N_BEAMS_MAX)
+    noise_v = stack_array(N_BEAMS_MAX, np.float64)
+    noise_r = stack_array(N_BEAMS_MAX, np.float64)
     for i in range(N_BEAMS_MAX):
         noise_v[i] = rng.standard_normal()
     for i in range(N_BEAMS_MAX):
@@ -319,12 +321,18 @@ def dvl_measure(
 
     out[:] = np.nan
     out[T] = t
-    direction = np.empty(3)
-    BtB = np.zeros((3, 3))
-    Btm = np.zeros(3)
-    G = np.zeros((3, 3))  # plane fit: rows (1, Δn, Δe), rhs Δd
-    g = np.zeros(3)
-    m = np.empty(N_BEAMS_MAX)
+    direction = stack_array(3, np.float64)
+    BtB = stack_array(9, np.float64).reshape((3, 3))
+    Btm = stack_array(3, np.float64)
+    G = stack_array(9, np.float64).reshape((3, 3))  # plane fit: rows (1, Δn, Δe), rhs Δd
+    g = stack_array(3, np.float64)
+    for j in range(3):
+        Btm[j] = 0.0
+        g[j] = 0.0
+        for k in range(3):
+            BtB[j, k] = 0.0
+            G[j, k] = 0.0
+    m = stack_array(N_BEAMS_MAX, np.float64)
     n_valid = 0
     for i in range(N_BEAMS_MAX):
         bb = params.beams_body[i]
