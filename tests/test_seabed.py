@@ -1,6 +1,10 @@
 """The seabed: bilinear depth, rays against it, the file formats, the synthetic default."""
 
+import hashlib
 import math
+import os
+import subprocess
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -14,6 +18,7 @@ from plain_python import assert_compiled, run_plain
 from uuvtwin.core.environment.seabed import (
     Seabed,
     SeabedSettings,
+    _undulations,
     load_heightmap,
     ray_intersect,
     seabed_depth,
@@ -218,6 +223,30 @@ def test_synthetic_covers_the_extent() -> None:
     assert bed.north0 + (bed.depth.shape[0] - 1) * bed.cell_size == s.north_max
     assert bed.depth.flags.c_contiguous
     assert bed.depth.dtype == np.float64
+
+
+def test_synthetic_terrain_is_the_same_whatever_blas_threads() -> None:
+    # the undulations' sums in a fixed order, not BLAS (whose bits followed its thread count)
+    s = SeabedSettings()
+    here = synthetic_seabed(s, np.random.default_rng(4)).depth
+    script = (
+        "import hashlib, numpy as np; "
+        "from uuvtwin.core.environment.seabed import SeabedSettings, synthetic_seabed; "
+        "d = synthetic_seabed(SeabedSettings(), np.random.default_rng(4)).depth; "
+        "print(hashlib.sha256(d.tobytes()).hexdigest())"
+    )
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1"}
+    one = subprocess.run(
+        [sys.executable, "-c", script], env=env, capture_output=True, text=True, check=True
+    )
+    assert one.stdout.strip() == hashlib.sha256(here.tobytes()).hexdigest()
+    # and they are the products BLAS makes, to its rounding
+    rng = np.random.default_rng(9)
+    sin_a, cos_a = rng.uniform(-900, 900, (2, 40, 16))
+    cos_b, sin_b = rng.uniform(-1, 1, (2, 16, 30))
+    np.testing.assert_allclose(
+        _undulations(sin_a, cos_a, cos_b, sin_b), sin_a @ cos_b + cos_a @ sin_b, rtol=0, atol=1e-11
+    )
 
 
 def test_synthetic_is_reproducible_per_seed() -> None:

@@ -141,6 +141,31 @@ def _seabed(north0: float, east0: float, cell_size: float, depth: np.ndarray) ->
     return Seabed(float(north0), float(east0), float(cell_size), grid, float(np.min(grid)))
 
 
+@jit
+def _undulations(
+    sin_a: np.ndarray, cos_a: np.ndarray, cos_b: np.ndarray, sin_b: np.ndarray
+) -> np.ndarray:
+    """sin_a @ cos_b + cos_a @ sin_b, (n_north, n_waves) by (n_waves, n_east), each sum over
+    the waves in their order. Not BLAS: its rounding depends on how it splits a product, so
+    the seabed's bits changed with its thread count (OPENBLAS_NUM_THREADS), and its worker
+    threads, woken by a product this size, spun a twentieth of a docking's CPU after it."""
+    n_north, n_waves = sin_a.shape
+    n_east = cos_b.shape[1]
+    out = np.empty((n_north, n_east))
+    x = np.empty(n_east)
+    y = np.empty(n_east)
+    for i in range(n_north):
+        x[:] = 0.0
+        y[:] = 0.0
+        for w in range(n_waves):
+            for j in range(n_east):
+                x[j] += sin_a[i, w] * cos_b[w, j]
+                y[j] += cos_a[i, w] * sin_b[w, j]
+        for j in range(n_east):
+            out[i, j] = x[j] + y[j]
+    return out
+
+
 def synthetic_seabed(settings: SeabedSettings, rng: np.random.Generator) -> Seabed:
     """Seeded smooth terrain: mean_depth plus a sum of random long-crested undulations.
 
@@ -163,7 +188,12 @@ def synthetic_seabed(settings: SeabedSettings, rng: np.random.Generator) -> Seab
     # sin(a + b) = sin a cos b + cos a sin b keeps this to outer products of 1-D arrays
     a = np.outer(north, k * np.cos(heading)) + phase  # (n_north, n_waves)
     b = np.outer(east, k * np.sin(heading))  # (n_east, n_waves)
-    roughness = (np.sin(a) * weight) @ np.cos(b).T + (np.cos(a) * weight) @ np.sin(b).T
+    roughness = _undulations(
+        np.sin(a) * weight,
+        np.cos(a) * weight,
+        np.ascontiguousarray(np.cos(b).T),
+        np.ascontiguousarray(np.sin(b).T),
+    )
     peak = float(np.max(np.abs(roughness)))
     if peak > 0.0:
         roughness *= settings.relief / peak
