@@ -68,6 +68,11 @@ from scipy.special import ndtri
 from uuvtwin.core._jit import jit, jit_inline
 from uuvtwin.core.sensors.camera import CameraSettings, camera_geometry, vertical_fov
 
+# One OpenCV thread in the process: a frame is too small to share (its pool's threads spun
+# ~12 % of a docking's CPU in sched_yield), and the twin runs its sessions and a campaign's
+# runs side by side, which is where the cores go.
+cv2.setNumThreads(1)
+
 FIELDS: tuple[str, ...] = (
     "t",
     "valid",
