@@ -218,7 +218,8 @@ class Faults(NamedTuple):
     health: np.ndarray
     """(len(SENSORS), 4) each aiding sensor's health."""
     water: np.ndarray
-    """(N + 1, 3) the current the faults add at each step (NED, m/s), for the trace."""
+    """(W + 1, 3) the current the faults add at each row of the flight's window of rows
+    (step k at row k - k0; NED, m/s), for the trace."""
     timeout: float
     """s, how long an expected sensor may stay silent or rejected before it is lost."""
 
@@ -226,7 +227,7 @@ class Faults(NamedTuple):
 def compile_faults(
     faults: list[Fault], rng: np.random.Generator, n_steps: int, timeout: float
 ) -> Faults:
-    """The kernel input for a run of ``n_steps`` steps."""
+    """The kernel input for a flight whose window of rows holds ``n_steps`` + 1 steps."""
     table = np.full((len(faults), COLUMNS), np.nan)
     for i, f in enumerate(faults):
         row = table[i]
