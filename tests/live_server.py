@@ -26,6 +26,13 @@ STARTUP = 300.0
 RELAXED = ("--quota", "create=10000/60", "--quota", "upload=10000/60")
 
 
+def interruptible() -> None:
+    """A child's SIGINT as at a terminal (Popen's ``preexec_fn``): a test run started in the
+    background of a shell without job control ignores SIGINT, and its children would inherit
+    that, so Ctrl-C would never reach them."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))

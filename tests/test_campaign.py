@@ -23,6 +23,7 @@ import pytest
 from scipy.optimize import brentq
 from scipy.stats import norm
 
+from live_server import interruptible
 from uuvtwin.campaign.plan import Plan, parse_grid, parse_vary
 from uuvtwin.campaign.stats import describe, wilson
 from uuvtwin.cli import main
@@ -259,6 +260,7 @@ def test_an_interrupted_campaign_keeps_its_runs_and_resumes_without_repeating_on
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        preexec_fn=interruptible,
     )
     deadline = time.monotonic() + 900
     while not list((out / "parts").glob("part-*.parquet")):

@@ -5,7 +5,6 @@ against the campaign's traces and clicks a run as the browser would."""
 import asyncio
 import json
 import signal
-import socket
 import subprocess
 import sys
 import urllib.request
@@ -18,6 +17,7 @@ import viser
 import websockets
 import zstandard
 
+from live_server import free_port, interruptible
 from uuvtwin.campaign.batch import fly_batch
 from uuvtwin.campaign.plan import Plan, parse_grid
 from uuvtwin.campaign.results import Parts, write_results
@@ -46,12 +46,6 @@ def campaign(tmp_path_factory) -> Path:
     (out / "plan.json").write_text(json.dumps(plan.to_json()))
     write_results(out, plan, parts)
     return out
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
 
 
 def decode(raw: bytes) -> tuple[list[dict], list[bytes]]:
@@ -182,7 +176,7 @@ def test_a_trace_from_simulate_and_bad_paths(tmp_path, capsys):
 def test_uuvtwin_view_serves_until_interrupted(campaign):
     port = free_port()
     args = [sys.executable, "-m", "uuvtwin.cli", "view", str(campaign), "--port", str(port)]
-    proc = subprocess.Popen(args, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(args, stderr=subprocess.PIPE, text=True, preexec_fn=interruptible)
     try:
         line = proc.stderr.readline()  # once the scene is drawn (or the error)
         assert f"2 runs at http://127.0.0.1:{port}" in line, line + proc.stderr.read()
