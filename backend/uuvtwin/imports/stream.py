@@ -37,39 +37,21 @@ def read(path: Path, report: Report, fmt: str, progress: Progress | None = None)
         return
     decoder = formats.decoder(fmt)
     clock = Clock(report)
-    size = max(1, path.stat().st_size)
     text = fmt in TEXT
-    window, base = b"", 0
-    done = 0
-    with open(path, "rb") as f:
-        while True:
-            chunk = f.read(CHUNK)
-            last = not chunk
-            if last:
-                if not text or _cut_short(window, done, fmt, report):
-                    break
-                chunk = b"\r\n"  # ends a last line that has no line end
-            keep = window[-_LOOKBACK:]
-            base += len(window) - len(keep)
-            window = keep + chunk
-            with collector_paused():
-                readings = decoder.feed(chunk)
-            prefixes: list[float | None] = []
-            for r in readings:
-                report.kind(r.kind).decoded += 1
-                prefix = None
-                if text and r.offset is not None and r.offset >= base:
-                    at = r.offset - base
-                    start = window.rfind(b"\n", 0, at) + 1
-                    if at > start:
-                        prefix = prefix_time(window[start:at])
-                prefixes.append(prefix)
-            yield from clock.place(readings, prefixes)
-            if last:
-                break
-            done += len(chunk)
-            if progress is not None:
-                progress(done / size)
+    for chunk, window, base in _chunks(path, fmt, report, progress):
+        with collector_paused():
+            readings = decoder.feed(chunk)
+        prefixes: list[float | None] = []
+        for r in readings:
+            report.kind(r.kind).decoded += 1
+            prefix = None
+            if text and r.offset is not None and r.offset >= base:
+                at = r.offset - base
+                start = window.rfind(b"\n", 0, at) + 1
+                if at > start:
+                    prefix = prefix_time(window[start:at])
+            prefixes.append(prefix)
+        yield from clock.place(readings, prefixes)
     clock.close()
     counted(report, decoder.counters)
 
@@ -90,51 +72,61 @@ def batches(path: Path, report: Report, progress: Progress | None = None) -> Ite
     """An NMEA log's readings as columns, a chunk at a time, with their times."""
     decoder = nmea.Decoder()
     clock = Clock(report)
-    size = max(1, path.stat().st_size)
-    window, base = b"", 0
-    done = 0
     held: list[Batch] = []
     """readings before the log's first time, waiting for it"""
     waiting = 0
+    for chunk, window, base in _chunks(path, "nmea", report, progress):
+        columns = decoder.decode(chunk)
+        if not columns:
+            continue
+        for c in columns:
+            report.kind(c.kind).decoded += len(c.order)
+        batch, first = _timed(clock, columns, window, base)
+        if first is None:
+            n = sum(len(c.order) for c in columns)
+            if waiting + n <= MAX_WAITING:
+                held.append(batch)
+                waiting += n
+            else:
+                report.problem("start", f"{n} readings before any time in the log: dropped")
+        else:
+            if waiting or any(np.isnan(t).any() for t, _ in batch):
+                report.note("readings before the log's first time take that time")
+                for t, _ in [pair for b in held for pair in b] + batch:
+                    t[np.isnan(t)] = first
+                yield from held
+                held, waiting = [], 0
+            yield batch
+    if waiting:
+        report.problem("end", f"{waiting} readings with no time in the log")
+    counted(report, decoder.counters)
+
+
+def _chunks(
+    path: Path, fmt: str, report: Report, progress: Progress | None
+) -> Iterator[tuple[bytes, bytes, int]]:
+    """The file a chunk at a time, each with the window of bytes read up to its end (a text
+    line's start, and so its prefix, is found there) and where the window starts in the
+    file. A text format's last line without a line end is ended; one cut short is reported."""
+    size = max(1, path.stat().st_size)
+    window, base, done = b"", 0, 0
     with open(path, "rb") as f:
         while True:
             chunk = f.read(CHUNK)
             last = not chunk
             if last:
-                if _cut_short(window, done, "nmea", report):
-                    break
+                if fmt not in TEXT or _cut_short(window, done, fmt, report):
+                    return
                 chunk = b"\r\n"  # ends a last line that has no line end
             keep = window[-_LOOKBACK:]
             base += len(window) - len(keep)
             window = keep + chunk
-            columns = decoder.decode(chunk)
-            if columns:
-                for c in columns:
-                    report.kind(c.kind).decoded += len(c.order)
-                batch, first = _timed(clock, columns, window, base)
-                if first is None:
-                    n = sum(len(c.order) for c in columns)
-                    if waiting + n <= MAX_WAITING:
-                        held.append(batch)
-                        waiting += n
-                    else:
-                        report.problem("start", f"{n} readings before any time in the log: dropped")
-                else:
-                    if waiting or any(np.isnan(t).any() for t, _ in batch):
-                        report.note("readings before the log's first time take that time")
-                        for t, _ in [pair for b in held for pair in b] + batch:
-                            t[np.isnan(t)] = first
-                        yield from held
-                        held, waiting = [], 0
-                    yield batch
+            yield chunk, window, base
             if last:
-                break
+                return
             done += len(chunk)
             if progress is not None:
                 progress(done / size)
-    if waiting:
-        report.problem("end", f"{waiting} readings with no time in the log")
-    counted(report, decoder.counters)
 
 
 def _timed(
