@@ -34,8 +34,9 @@ from pathlib import Path
 from types import TracebackType
 from typing import IO, Any, Self, TypeVar
 
-import pydantic_core
+import orjson
 import zstandard
+from mcap.data_stream import RecordBuilder
 from mcap.exceptions import McapError
 from mcap.opcode import Opcode
 from mcap.reader import FOOTER_SIZE, NonSeekingReader, SeekingReader
@@ -119,8 +120,9 @@ class RecoveryReport:
 
 
 def _json(obj: object) -> bytes:
-    # pydantic's Rust encoder: an eighth of json.dumps' time, and NaN as null like the models
-    return pydantic_core.to_json(obj, inf_nan_mode="null")
+    # orjson: NaN and infinities as null like the models, numpy's floats as floats; a third
+    # of pydantic_core.to_json's time on a Foxglove pose (0.38 against 1.3 µs)
+    return orjson.dumps(obj, option=orjson.OPT_SERIALIZE_NUMPY)
 
 
 class _File:
@@ -146,42 +148,69 @@ _MESSAGE_HEAD = struct.Struct("<BQHIQQ")
 time."""
 
 
+class _Index(MessageIndex):
+    """A chunk's message index written in one piece (mcap's writes 8 bytes a call)."""
+
+    def write(self, stream: RecordBuilder) -> None:
+        flat = [x for record in self.records for x in record]
+        stream.start_record(Opcode.MESSAGE_INDEX)
+        stream.write(struct.pack(f"<HI{len(flat)}Q", self.channel_id, 8 * len(flat), *flat))
+        stream.finish_record()
+
+
 class _Writer(Writer):
     """mcap's writer, adding the messages of one log time in one call.
 
     Its own ``add_message`` builds a Message object and writes it in ten small pieces: a
-    frame is six messages, recorded 50 times a simulated second, and a frame took 70 µs to
-    record that way against 45 µs this way (the Foxglove conversions included, measured).
-    This writes the same records straight into the chunk in progress, byte for byte what
-    mcap's writer writes (a test compares the files). It reaches into the writer's private
-    chunk builder and statistics: mcap is pinned in uv.lock."""
+    frame is up to six messages, recorded 50 times a simulated second (an import: ten times a
+    second of log, at 880 bytes of a .tlog a frame). This writes the same records straight
+    into the chunk in progress, byte for byte what mcap's writer writes (a test compares the
+    files): 14 µs against 3.5 µs for a frame's four messages, measured. It reaches into the
+    writer's private chunk builder and statistics: mcap is pinned in uv.lock."""
 
     def add_messages(self, log_time: int, messages: list[tuple[int, bytes]]) -> None:
         """``messages``: (channel id, data), all logged and published at ``log_time``."""
         t = log_time
-        stats = self._Writer__statistics  # type: ignore[attr-defined]
         chunk = self._Writer__chunk_builder  # type: ignore[attr-defined]
-        counts = stats.channel_message_counts
-        for channel, data in messages:
-            stats.message_start_time = (
-                t if stats.message_count == 0 else min(stats.message_start_time, t)
-            )
-            stats.message_end_time = max(stats.message_end_time, t)
-            stats.message_count += 1
+        buffer = chunk.record_writer._buffer
+        at = buffer.tell()
+        limit = self._Writer__chunk_size  # type: ignore[attr-defined]
+        # the messages up to the one that fills the chunk (mcap ends the chunk after it)
+        n, end = 0, at
+        for _, data in messages:
+            n += 1
+            end += 31 + len(data)
+            if end > limit:
+                break
+        stats = self._Writer__statistics  # type: ignore[attr-defined]
+        if stats.message_count == 0:
+            stats.message_start_time = t
+        else:
+            stats.message_start_time = min(stats.message_start_time, t)
+        stats.message_end_time = max(stats.message_end_time, t)
+        stats.message_count += n
+        if chunk.num_messages == 0:
+            chunk.message_start_time = t
+        else:
+            chunk.message_start_time = min(chunk.message_start_time, t)
+        chunk.message_end_time = max(chunk.message_end_time, t)
+        chunk.num_messages += n
+        counts, indices = stats.channel_message_counts, chunk.message_indices
+        parts = []
+        head = _MESSAGE_HEAD.pack
+        for channel, data in messages[:n]:
             counts[channel] += 1
-            chunk.message_start_time = (
-                t if chunk.num_messages == 0 else min(chunk.message_start_time, t)
-            )
-            chunk.message_end_time = max(chunk.message_end_time, t)
-            chunk.num_messages += 1
-            buffer = chunk.record_writer._buffer
-            index = chunk.message_indices.get(channel)
+            index = indices.get(channel)
             if index is None:
-                index = chunk.message_indices[channel] = MessageIndex(channel, records=[])
-            index.records.append((t, buffer.tell()))
-            buffer.write(_MESSAGE_HEAD.pack(Opcode.MESSAGE, 22 + len(data), channel, 0, t, t))
-            buffer.write(data)
-            self._Writer__maybe_finalize_chunk()  # type: ignore[attr-defined]
+                index = indices[channel] = _Index(channel, records=[])
+            index.records.append((t, at))
+            parts += (head(Opcode.MESSAGE, 22 + len(data), channel, 0, t, t), data)
+            at += 31 + len(data)
+        buffer.write(b"".join(parts))
+        if end > limit:
+            self._Writer__finalize_chunk()  # type: ignore[attr-defined]
+            if n < len(messages):
+                self.add_messages(log_time, messages[n:])
 
 
 class Recorder(_File):
