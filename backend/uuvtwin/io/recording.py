@@ -196,7 +196,7 @@ class _Writer(Writer):
         chunk.message_end_time = max(chunk.message_end_time, t)
         chunk.num_messages += n
         counts, indices = stats.channel_message_counts, chunk.message_indices
-        parts = []
+        parts: list[bytes] = []
         head = _MESSAGE_HEAD.pack
         for channel, data in messages[:n]:
             counts[channel] += 1
