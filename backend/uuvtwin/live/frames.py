@@ -203,6 +203,7 @@ class Columns(Protocol):
 
 
 _SOURCES = (FUSED, FILTER, SENSOR)
+_BITS = {source: 1 << k for k, source in enumerate(_SOURCES)}
 
 
 class _Run:
@@ -266,6 +267,8 @@ class FrameBuilder:
         self._fused_position_at = -math.inf
         self._filter_position_at = -math.inf
         self._run: _Run | None = None
+        self._dock_at: tuple[Origin, tuple[float, float, float]] | None = None
+        """the dock's place in the NED frame of the origin it was converted in"""
 
     @property
     def vehicle(self) -> str:
@@ -366,7 +369,7 @@ class FrameBuilder:
 
                 def apply(i: int) -> None:
                     # an item a frame: cheaper than the whole column as a list
-                    self._held[name] = Held(float(value[i]), when[i], _SOURCES[source[i]])
+                    self._held[name] = Held(value.item(i), when[i], _SOURCES[source.item(i)])
 
                 held[name] = (run.channel(apply), value, source)
             return held[name]
@@ -487,9 +490,9 @@ class FrameBuilder:
             return
         position = min(position, run.n)
         cursor = run.cursor
-        for c, last in enumerate(run.lasts[position - 1].tolist()):
+        for apply, last in zip(run.apply, run.lasts[position - 1].tolist(), strict=True):
             if last >= cursor:
-                run.apply[c](last)
+                apply(last)
         while run.next_fix < len(run.fixes) and run.fixes[run.next_fix][0] < position:
             i, fix = run.fixes[run.next_fix]
             if self.filter.fix(*fix(), run.at[i]):
@@ -499,18 +502,24 @@ class FrameBuilder:
 
     def _dock_ned(self) -> tuple[float, float, float]:
         assert self.dock is not None and self.origin is not None
-        n, e = self._ned(self.dock.latitude, self.dock.longitude)
-        return n, e, self.dock.depth
+        if self._dock_at is None or self._dock_at[0] != self.origin:
+            n, e = self._ned(self.dock.latitude, self.dock.longitude)
+            self._dock_at = (self.origin, (n, e, self.dock.depth))
+        return self._dock_at[1]
 
     # --- frames out ------------------------------------------------------------------------
 
     def _age(self, now: float, *names: str) -> dict[str, Any] | None:
-        held = [self._held[n] for n in names if n in self._held]
-        if len(held) < len(names):
-            return None
-        newest = max(h.at for h in held)
-        sources = {h.source for h in held}
-        source = FUSED if sources == {FUSED} else (FILTER if FILTER in sources else SENSOR)
+        """Where the fields came from together (all fused: fused; any ours: filter; else
+        sensor) and the age of the newest; None unless all were received."""
+        newest, sources = -math.inf, 0
+        for name in names:
+            held = self._held.get(name)
+            if held is None:
+                return None
+            newest = max(newest, held.at)
+            sources |= _BITS[held.source]
+        source = FUSED if sources == _BITS[FUSED] else FILTER if sources & _BITS[FILTER] else SENSOR
         return {"source": source, "age": max(0.0, now - newest)}
 
     def _horizontal(self, now: float) -> tuple[float, float, dict[str, Any]] | None:
@@ -591,7 +600,7 @@ class FrameBuilder:
             "altitude": val("altitude"),
             "mode": self._mode,
             "distance_to_dock": distance,
-            "sensors": {name: self._status(name, now) for name in SENSORS},
+            "sensors": {name: self._status(s, now) for name, s in self._sensors.items()},
             "control": None,
             "actuators": actuators,
             "setpoint": None,
@@ -601,8 +610,7 @@ class FrameBuilder:
             "fields": fields,
         }
 
-    def _status(self, name: str, now: float) -> dict[str, Any]:
-        s = self._sensors[name]
+    def _status(self, s: SensorSeen, now: float) -> dict[str, Any]:
         age = None if s.last_valid is None else max(0.0, now - s.last_valid)
         # in use: it has fed the frame lately (a live vehicle's filter is not ours to know)
         used = s.last is not None and now - s.last <= self.stale_after
