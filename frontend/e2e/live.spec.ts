@@ -76,12 +76,23 @@ test("a live session from emit: vehicle, dials and counters; the banner when emi
     await expect(page.getByTestId("link-bytes")).toHaveText(/\(\d+\)$/);
     await expect(page.getByTestId("link-banner")).toBeHidden();
 
-    // emit dies: communication lost after 3 s of silence, shown within 3.5 s
+    // emit dies: communication lost after 3 s of silence, shown within 3.5 s. The page notes
+    // when it raises the banner: the time is the page's, not that of Playwright's next look
+    // (which polls, and waits longer still while SwiftShader draws a frame)
+    await page.getByTestId("link-banner").evaluate((banner: HTMLElement) => {
+      const seen = new MutationObserver(() => {
+        if (banner.hidden) return;
+        banner.dataset.shownAt = String(Date.now());
+        seen.disconnect();
+      });
+      seen.observe(banner, { attributes: true, attributeFilter: ["hidden"] });
+    });
     kill(emits[0]);
     const killed = Date.now();
-    await expect(page.getByTestId("link-banner")).toBeVisible({ timeout: 3_500 });
-    const shown = (Date.now() - killed) / 1000;
+    await expect(page.getByTestId("link-banner")).toBeVisible({ timeout: 10_000 });
+    const shown = (Number(await page.getByTestId("link-banner").getAttribute("data-shown-at")) - killed) / 1000;
     expect(shown).toBeGreaterThan(2.5);
+    expect(shown).toBeLessThan(3.5);
     await expect(page.getByTestId("link-banner")).toContainText("Communication lost: no message from bluerov");
     console.log(`banner ${shown.toFixed(2)} s after emit was killed`);
 
