@@ -339,15 +339,16 @@ def test_camera_frames_only_to_subscribers(server: Server) -> None:
     )
     id = c["session"]["id"]
 
-    async def watch(subscribe: bool) -> list[bytes]:
+    async def watch(subscribe: bool, done: asyncio.Event) -> list[bytes]:
         async with websockets.connect(f"{server.ws}/api/sessions/{id}/stream") as ws:
             await ws.recv()
             if subscribe:
                 await ws.send(json.dumps({"type": "subscribe", "camera": True}))
             images: list[bytes] = []
-            # from the first image (a cold cache compiles the camera's kernels first), 2 s
+            # from the first image (a cold cache compiles the camera's kernels first), 2 s;
+            # the client that did not subscribe watches as long as the one that did
             start = time.monotonic() + 120.0
-            while time.monotonic() < start + 2.0:
+            while time.monotonic() < start + 2.0 and not done.is_set():
                 try:
                     m = await asyncio.wait_for(ws.recv(), 0.5)
                 except TimeoutError:
@@ -355,15 +356,20 @@ def test_camera_frames_only_to_subscribers(server: Server) -> None:
                 if isinstance(m, bytes):
                     start = min(start, time.monotonic())
                     images.append(m)
+            if subscribe:
+                done.set()
             return images
+
+    async def both() -> list[list[bytes]]:
+        done = asyncio.Event()
+        return await asyncio.gather(watch(False, done), watch(True, done))
 
     def header(image: bytes) -> dict[str, Any]:
         size = struct.unpack(">I", image[:4])[0]
         return dict(json.loads(image[4 : 4 + size]))
 
     _wait_running(server, id, 1.0)
-    plain = asyncio.run(watch(False))
-    images = asyncio.run(watch(True))
+    plain, images = asyncio.run(both())
     assert plain == []
     assert len(images) >= 10, len(images)  # 50 at 25 Hz for 2 s on an idle machine
     # captured at 25 Hz of simulated time, each one sent
