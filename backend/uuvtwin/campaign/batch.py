@@ -14,7 +14,7 @@ import numpy as np
 from uuvtwin.campaign.plan import Run
 from uuvtwin.core.scenarios.models import DockingMission, Scenario
 from uuvtwin.core.scenarios.presets import apply_overrides
-from uuvtwin.core.scenarios.run import Trace, simulate
+from uuvtwin.core.scenarios.run import Every, fly_scenario
 
 TRACE_FIELDS = ("t", "eta", "desired", "estimate", "mode")
 """What a decimated trace keeps: enough to draw the run and its navigation error."""
@@ -26,7 +26,7 @@ class Flown:
 
     run: Run
     summary: dict[str, Any] | None
-    """simulate()'s summary; None when the run raised."""
+    """The run's summary (as simulate's); None when the run raised."""
     cause: str | None
     """Why a docking run failed (None when it docked or is not a docking run)."""
     wall_time_s: float
@@ -54,11 +54,10 @@ def failure_cause(scenario: Scenario, summary: dict[str, Any]) -> str | None:
     return "not docked"
 
 
-def decimate(trace: Trace, dt: float, period: float) -> dict[str, np.ndarray]:
-    """The trace's rows every ``period`` seconds, and its last row."""
-    every = max(1, round(period / dt))
-    rows = np.unique(np.append(np.arange(0, trace.t.shape[0], every), trace.t.shape[0] - 1))
-    return {name: np.asarray(getattr(trace, name))[rows] for name in TRACE_FIELDS}
+def decimated(dt: float, period: float) -> Every:
+    """A taker of the run's rows every ``period`` seconds, and its last row (the worker's
+    memory is then the same for a run of an hour as for one of a minute)."""
+    return Every(max(1, round(period / dt)), TRACE_FIELDS)
 
 
 def fly_batch(
@@ -72,14 +71,13 @@ def fly_batch(
         t0 = time.perf_counter()
         try:
             flown = apply_overrides(base, run.assignments())
-            result = simulate(flown, run.seed)
+            kept = None if trace_period is None else decimated(flown.dt, trace_period)
+            summary, _ = fly_scenario(flown, run.seed, [] if kept is None else [kept.take])
         except Exception as exc:
             error = f"error: {type(exc).__name__}: {exc}"
             out.append(Flown(run, None, error, time.perf_counter() - t0))
             continue
-        trace = None
-        if trace_period is not None:
-            trace = decimate(result.trace, flown.dt, trace_period)
-        cause = failure_cause(flown, result.summary)
-        out.append(Flown(run, result.summary, cause, time.perf_counter() - t0, trace))
+        trace = None if kept is None else kept.rows()
+        cause = failure_cause(flown, summary)
+        out.append(Flown(run, summary, cause, time.perf_counter() - t0, trace))
     return out

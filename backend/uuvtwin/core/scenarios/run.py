@@ -13,7 +13,7 @@ from typing import Any
 
 from uuvtwin.core.environment.seabed import Seabed
 from uuvtwin.core.scenarios.camera_fusion import camera_view, capture_step
-from uuvtwin.core.scenarios.flight import Flight, advance, settle, take_off
+from uuvtwin.core.scenarios.flight import Flight, Taker, advance, settle, take_off
 from uuvtwin.core.scenarios.mission import plan
 from uuvtwin.core.scenarios.models import Scenario
 from uuvtwin.core.scenarios.navigation_setup import Navigation
@@ -21,10 +21,11 @@ from uuvtwin.core.scenarios.outcome import operating_area, outside
 from uuvtwin.core.scenarios.prepared import Prepared, initial_state, prepare, streams
 from uuvtwin.core.scenarios.summary import navigation_summary, summarise
 from uuvtwin.core.scenarios.tally import Tally, tally_for
-from uuvtwin.core.scenarios.trace import Trace, Whole, land, sample_path
+from uuvtwin.core.scenarios.trace import Every, Trace, Whole, land, sample_path
 
 __all__ = [
     "CHUNK",
+    "Every",
     "Flight",
     "Navigation",
     "Prepared",
@@ -34,6 +35,7 @@ __all__ = [
     "advance",
     "camera_view",
     "capture_step",
+    "fly_scenario",
     "initial_state",
     "land",
     "navigation_summary",
@@ -68,13 +70,27 @@ def simulate(
     chunk: float = CHUNK,
 ) -> RunResult:
     """Run a scenario to its end (duration, or the dock's entry plane)."""
+    whole = Whole()
+    summary, flight = fly_scenario(scenario, seed, [whole.take], progress, chunk)
+    return RunResult(summary=summary, trace=whole.trace(flight), seabed=flight.prep.seabed)
+
+
+def fly_scenario(
+    scenario: Scenario,
+    seed: int,
+    takers: list[Taker],
+    progress: Callable[[float, float], None] | None = None,
+    chunk: float = CHUNK,
+) -> tuple[dict[str, Any], Flight]:
+    """Run a scenario to its end, handing its rows to ``takers`` as its window moves on
+    (:class:`Whole` keeps them all, :class:`Every` a row every so often); the summary and the
+    landed flight."""
     wall0 = time.perf_counter()
     prep = prepare(scenario, seed)
     per_chunk = max(1, round(chunk / scenario.dt))
     flight = take_off(scenario, prep, seed, per_chunk)
     tally = tally_for(scenario, flight)
-    whole = Whole()
-    flight.takers.append(whole.take)
+    flight.takers += takers
     n = flight.n
     area = operating_area(scenario)
     while flight.k < n:
@@ -86,4 +102,4 @@ def simulate(
     land(flight)
     summary = summarise(scenario, seed, tally, flight.g, time.perf_counter() - wall0)
     summary.update(navigation_summary(flight, tally))
-    return RunResult(summary=summary, trace=whole.trace(flight), seabed=prep.seabed)
+    return summary, flight

@@ -150,3 +150,35 @@ class Whole:
         return Trace(
             **{name: self.rows[name][:rows] for name in SAMPLED}, path=path, sensors=sensors
         )
+
+
+@dataclass
+class Every:
+    """The flight's rows at steps 0, ``every``, 2 ``every``, ... and its last, of the trace's
+    fields ``names`` (a taker: :meth:`take`): a run at a glance in memory that does not grow
+    with every step, the rows :class:`Whole`'s trace would give for those steps."""
+
+    every: int
+    names: tuple[str, ...]
+    parts: dict[str, list[np.ndarray]] = field(default_factory=dict)
+    last: dict[str, np.ndarray] = field(default_factory=dict)
+    """the newest row handed on, which ends the rows if it is not on the grid"""
+    k_last: int = -1
+
+    def take(self, flight: Flight, k_from: int, k_to: int) -> None:
+        block = rows_of(flight, k_from, k_to)
+        on_grid = np.arange(-(-k_from // self.every) * self.every, k_to, self.every) - k_from
+        for name in self.names:
+            # as Whole holds them: float64, copied out of the window that moves on
+            part = np.asarray(getattr(block, name), dtype=np.float64)
+            self.parts.setdefault(name, []).append(part[on_grid].copy())
+            self.last[name] = part[-1].copy()
+        self.k_last = k_to - 1
+
+    def rows(self) -> dict[str, np.ndarray]:
+        """Each field's rows, the last step's ending them."""
+        tail = self.k_last % self.every != 0
+        return {
+            name: np.concatenate(self.parts[name] + ([self.last[name][None]] if tail else []))
+            for name in self.names
+        }
