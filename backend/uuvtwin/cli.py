@@ -188,6 +188,10 @@ def cmd_serve(args: argparse.Namespace) -> int:
         ws_max_size=64 * 1024,  # a client's messages are a few hundred bytes
         limit_concurrency=_connection_limit(args.max_connections, descriptors, args.max_sessions),
         timeout_keep_alive=5,
+        # uvicorn trusts X-Forwarded-For from 127.0.0.1 unless told: every local caller could
+        # name its own address then
+        proxy_headers=bool(args.trusted_proxy),
+        forwarded_allow_ips=args.trusted_proxy or [],
     )
     return 0
 
@@ -327,6 +331,14 @@ def parser() -> argparse.ArgumentParser:
         action="append",
         help="another name the server is reached by (the Host header; loopback names and "
         "--host are allowed already); needed behind a proxy or with --host 0.0.0.0",
+    )
+    serve.add_argument(
+        "--trusted-proxy",
+        action="append",
+        metavar="ADDRESS",
+        help="a reverse proxy's address (repeatable; an IP or a network, e.g. 127.0.0.1): "
+        "its X-Forwarded-For names the client, for the quotas and the logs. Without it the "
+        "header is ignored: a caller could name any address and dodge its quotas",
     )
     serve.add_argument(
         "--seabeds", metavar="DIR", help="folder of heightmaps scenarios may name (by file name)"
