@@ -7,6 +7,9 @@ lockstep the run goes as fast as this loop does.
 
     uv run --project backend python examples/controller.py --server http://127.0.0.1:8000 --seed 3
     uv run --project backend python examples/controller.py --url ws://.../control --token T
+
+``--binary`` speaks the twin's binary frame (``protocol/frame.md``) instead of JSON, as an
+embedded computer would.
 """
 
 import argparse
@@ -83,7 +86,9 @@ class Docking:
             self.crab = min(max(self.crab, -0.4), 0.4)
         e_heading = wrap(psi - (course_wanted - self.crab))
         delta_r = self.heading(e_heading, ins["r"], dt)
-        e_depth = ins["depth"] - d0
+        # JSON names the INS's depth; a binary frame carries its NED position, whose down is
+        # the depth (the twin's origin is on the surface)
+        e_depth = ins.get("depth", ins.get("down", d0)) - d0
         if abs(e_depth) < 3.0:  # near the depth: learn the trim
             self.trim = min(max(self.trim + self.depth_gain * e_depth * dt, -0.15), 0.15)
         pitch_wanted = math.atan2(e_depth, self.depth_lookahead) + self.trim
@@ -92,9 +97,9 @@ class Docking:
         return self.n, delta_s, delta_r
 
 
-def fly(url: str, token: str, timeout: float = 60.0) -> dict[str, Any]:
+def fly(url: str, token: str, timeout: float = 60.0, binary: bool = False) -> dict[str, Any]:
     """Answer every tick until the run ends; what the twin said last (its ``finished``)."""
-    with Controller.connect(url, token, timeout) as c:
+    with Controller.connect(url, token, timeout, binary) as c:
         pilot: Docking | None = None
         last_t: float | None = None
         while (t := c.tick()) is not None:
@@ -118,6 +123,7 @@ def main() -> int:
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--url", help="or fly this session's control channel (ws:// or tcp://)")
     parser.add_argument("--token", help="its owner token")
+    parser.add_argument("--binary", action="store_true", help="binary frames instead of JSON")
     args = parser.parse_args()
     if args.server:
         base = args.server.rstrip("/")
@@ -127,7 +133,7 @@ def main() -> int:
         url, token = args.url, args.token
     else:
         parser.error("give --server, or --url and --token")
-    result = fly(url, token)
+    result = fly(url, token, binary=args.binary)
     print(result["finished"])
     return 0 if (result["finished"] or {}).get("outcome") == "docked" else 1
 

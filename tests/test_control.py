@@ -119,10 +119,11 @@ class Watch:
 # --- docking ---------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("transport, seed", [("websocket", 7), ("tcp", 11)])
-def test_example_docks_in_lockstep(server: Server, transport: str, seed: int) -> None:
+@pytest.mark.parametrize("transport, seed, binary", [("websocket", 7, False), ("tcp", 11, True)])
+def test_example_docks_in_lockstep(server: Server, transport: str, seed: int, binary: bool) -> None:
     """The example's own PIDs dock from the published sensors on seeds it was not tuned
-    for (it was tuned on seed 1), within the funnel, over both transports."""
+    for (it was tuned on seed 1), within the funnel, over both transports, in JSON and in
+    binary frames."""
     listen = ["tcp://127.0.0.1:0"] if transport == "tcp" else []
     id, token, body = external(server, seed=seed, listen=listen)
     url = control_url(server, id)
@@ -130,12 +131,15 @@ def test_example_docks_in_lockstep(server: Server, transport: str, seed: int) ->
         (url,) = body["session"]["controller"]["listening"]
         assert url.startswith("tcp://127.0.0.1:")
     watched = Watch(server, id, token)
-    result = example.fly(url, token, timeout=300.0)
+    result = example.fly(url, token, timeout=300.0, binary=binary)
     watched.stop()
     # a browser at 20 frames a second gets about that many, whatever the run's pace
     assert 5.0 < watched.rate() < 40.0
     finished = result["finished"]
     assert finished is not None, result
+    if binary:  # the frame says the outcome; the summary is the end event's, on the stream
+        ends = [e["data"] for e in _events(server, id, token) if e["kind"] == "docked"]
+        finished["summary"] = ends[-1] if ends else {"outcome_reason": finished}
     summary = finished["summary"]
     assert finished["outcome"] == "docked", summary["outcome_reason"]
     assert summary["terminal_radial_error_m"] < FUNNEL
