@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from uuvtwin.core.scenarios.presets import preset
+from uuvtwin.core.scenarios.presets import apply_overrides, preset
 from uuvtwin.io.protocol import ControlRequest, CreateSession
 from uuvtwin.io.recording import Recorder, is_complete
 from uuvtwin.session.manager import Manager, Settings
@@ -58,7 +58,9 @@ def test_an_unrecorded_session_keeps_no_camera_images() -> None:
     dock."""
 
     async def go() -> tuple[int, int]:
-        source = SimulatedSource(preset("docking"), 1)
+        # 54 m before the dock: the camera sees it from the start, not after 1.4 km
+        near = apply_overrides(preset("docking"), ["initial.position=[962,962,25]"])
+        source = SimulatedSource(near, 1)
         session = Session(
             "unrecorded",
             "docking",
