@@ -183,17 +183,11 @@ class _Writer(Writer):
             if end > limit:
                 break
         stats = self._Writer__statistics  # type: ignore[attr-defined]
-        if stats.message_count == 0:
-            stats.message_start_time = t
-        else:
-            stats.message_start_time = min(stats.message_start_time, t)
-        stats.message_end_time = max(stats.message_end_time, t)
+        # the file's and the chunk's time spans (mcap's Statistics and ChunkBuilder)
+        for span, empty in ((stats, stats.message_count == 0), (chunk, chunk.num_messages == 0)):
+            span.message_start_time = t if empty else min(span.message_start_time, t)
+            span.message_end_time = max(span.message_end_time, t)
         stats.message_count += n
-        if chunk.num_messages == 0:
-            chunk.message_start_time = t
-        else:
-            chunk.message_start_time = min(chunk.message_start_time, t)
-        chunk.message_end_time = max(chunk.message_end_time, t)
         chunk.num_messages += n
         counts, indices = stats.channel_message_counts, chunk.message_indices
         parts: list[bytes] = []
