@@ -956,6 +956,29 @@ def test_truncated_keeps_what_was_read(
         assert all((r.kind, r.offset) in kept for _, r in clean if r.offset < end)
 
 
+def test_an_opcode_flipped_to_data_ends_does_not_end_the_scan(tmp_path: Path) -> None:
+    """A message index's opcode (0x07) with bit 3 flipped is DataEnd's (0x0F): the scan went
+    on past it, not stopped there with 1 reading of 100 and no problem said (hypothesis found
+    it). So is a footer's (0x02) anywhere but before the closing magic."""
+    from mcap.reader import make_reader
+
+    raw = write_ros2_mcap(tmp_path / "a.mcap").read_bytes()
+    clean, _ = read_all(tmp_path / "a.mcap", "mcap")
+    with open(tmp_path / "a.mcap", "rb") as f:
+        summary = make_reader(f).get_summary()
+    assert summary is not None and len(summary.chunk_indexes) > 3
+    index = min(summary.chunk_indexes[0].message_index_offsets.values())
+    for opcode in (0x0F, 0x02):
+        assert raw[index] == 0x07
+        damaged = bytearray(raw)
+        damaged[index] = opcode
+        path = tmp_path / f"flip-{opcode}.mcap"
+        path.write_bytes(bytes(damaged))
+        items, report = read_all(path, "mcap")
+        assert _signature(items) == _signature(clean)
+        assert [where for where, _ in report.problems] == [f"byte {index}"]
+
+
 @pytest.mark.parametrize("fmt", FORMATS)
 @_DAMAGE
 @given(data=st.data())

@@ -101,7 +101,7 @@ def records(
         op = data[pos]
         length = int.from_bytes(data[pos + 1 : pos + 9], "little")
         whole = length < _MAX_RECORD and pos + 9 + length <= end
-        if op in (Opcode.DATA_END, Opcode.FOOTER) and whole and bad is None:
+        if _ends_data(data, op, pos, length) and bad is None:
             return
         parsed: list[McapRecord] | None = None
         if whole and op in _DATA:
@@ -131,6 +131,21 @@ def records(
 
 FOOTER_RECORD = 1 + 8 + 8 + 8 + 4
 """opcode, length, summary start, summary offset start, CRC"""
+DATA_END_RECORD = 1 + 8 + 4
+"""opcode, length, the data section's CRC"""
+
+
+def _ends_data(data: bytes | mmap.mmap, op: int, pos: int, length: int) -> bool:
+    """A DataEnd record, or the footer before the closing magic: the end of the messages.
+    Only one of their exact length: a flipped bit makes a message index's opcode DataEnd's
+    (0x07 -> 0x0F), which would end the scan there and lose the rest unsaid."""
+    if op == Opcode.DATA_END:
+        return length == DATA_END_RECORD - 9 and pos + DATA_END_RECORD <= len(data)
+    return (
+        op == Opcode.FOOTER
+        and pos + FOOTER_RECORD + len(MAGIC) == len(data)
+        and (length == FOOTER_RECORD - 9)
+    )
 
 
 def _summary_channels(data: bytes | mmap.mmap) -> tuple[dict[int, Schema], dict[int, Channel]]:
