@@ -378,7 +378,9 @@ def test_dvl_round_trip_and_pynmea2_reads_it(
     values = {"u": u, "v": v, "w": w, "altitude": altitude, "fom": 0.01}
     data = encode(Reading("PNORBT7", "dvl", False, values, time=stamp))
     oracle = pynmea2.parse(data.decode().strip(), check=True)
-    assert (oracle.vx, oracle.vy, oracle.vz) == pytest.approx((u, v, w), abs=5e-5)
+    # four decimals: half their last place off at most (a tie such as 0.03125 -> 0.0312 is
+    # exactly that, give or take the subtraction's rounding)
+    assert (oracle.vx, oracle.vy, oracle.vz) == pytest.approx((u, v, w), abs=5e-5 + 1e-12)
     (back,), _ = decode_all(data)
     assert back.values == pytest.approx(values, abs=5e-3)
     assert back.time == pytest.approx(stamp, abs=1e-4)
