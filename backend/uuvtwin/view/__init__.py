@@ -8,7 +8,24 @@
 :mod:`scene` draws them.
 """
 
-from uuvtwin.view.scene import View, open_view
-from uuvtwin.view.tracks import DockMark, Track, load
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from uuvtwin.view.scene import View, open_view
+    from uuvtwin.view.tracks import DockMark, Track, load
 
 __all__ = ["DockMark", "Track", "View", "load", "open_view"]
+
+
+def __getattr__(name: str) -> Any:
+    # viser (~0.5 s) loads when the view is used, not with every command's parser
+    # (uuvtwin.view.command is this package's too)
+    if name in ("View", "open_view"):
+        from uuvtwin.view import scene
+
+        return getattr(scene, name)
+    if name in ("DockMark", "Track", "load"):
+        from uuvtwin.view import tracks
+
+        return getattr(tracks, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
