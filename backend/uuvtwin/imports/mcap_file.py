@@ -141,11 +141,8 @@ def _ends_data(data: bytes | mmap.mmap, op: int, pos: int, length: int) -> bool:
     (0x07 -> 0x0F), which would end the scan there and lose the rest unsaid."""
     if op == Opcode.DATA_END:
         return length == DATA_END_RECORD - 9 and pos + DATA_END_RECORD <= len(data)
-    return (
-        op == Opcode.FOOTER
-        and pos + FOOTER_RECORD + len(MAGIC) == len(data)
-        and (length == FOOTER_RECORD - 9)
-    )
+    at_end = pos + FOOTER_RECORD + len(MAGIC) == len(data)
+    return op == Opcode.FOOTER and length == FOOTER_RECORD - 9 and at_end
 
 
 def _summary_channels(data: bytes | mmap.mmap) -> tuple[dict[int, Schema], dict[int, Channel]]:

@@ -165,7 +165,8 @@ class _Writer(Writer):
     frame is up to six messages, recorded 50 times a simulated second (an import: ten times a
     second of log, at 880 bytes of a .tlog a frame). This writes the same records straight
     into the chunk in progress, byte for byte what mcap's writer writes (a test compares the
-    files): 14 µs against 3.5 µs for a frame's four messages, measured. It reaches into the
+    files): 14 µs against 5–8.5 µs for a frame's four messages, the chunk's compression
+    included, measured. It reaches into the
     writer's private chunk builder and statistics: mcap is pinned in uv.lock."""
 
     def add_messages(self, log_time: int, messages: list[tuple[int, bytes]]) -> None:

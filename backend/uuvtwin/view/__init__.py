@@ -8,6 +8,7 @@
 :mod:`scene` draws them.
 """
 
+import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
@@ -17,15 +18,13 @@ if TYPE_CHECKING:
 __all__ = ["DockMark", "Track", "View", "load", "open_view"]
 
 
+_HOMES = {"View": "scene", "open_view": "scene", "DockMark": "tracks", "Track": "tracks",
+          "load": "tracks"}  # fmt: skip
+
+
 def __getattr__(name: str) -> Any:
     # viser (~0.5 s) loads when the view is used, not with every command's parser
     # (uuvtwin.view.command is this package's too)
-    if name in ("View", "open_view"):
-        from uuvtwin.view import scene
-
-        return getattr(scene, name)
-    if name in ("DockMark", "Track", "load"):
-        from uuvtwin.view import tracks
-
-        return getattr(tracks, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    if name not in _HOMES:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return getattr(importlib.import_module(f"{__name__}.{_HOMES[name]}"), name)
